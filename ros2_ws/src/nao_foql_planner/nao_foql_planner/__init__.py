@@ -1,0 +1,1 @@
+"""Obstacle monitor and Fuzzy-Optimized Q-Learning (FOQL) checkerboard planner."""

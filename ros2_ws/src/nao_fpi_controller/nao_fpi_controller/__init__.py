@@ -1,0 +1,1 @@
+"""Fractional-order PI^alpha controller that tracks the planned path on /cmd_vel."""

@@ -1,0 +1,208 @@
+"""Test harness for ROS graph tests: isolated DDS traffic, node processes, waiting.
+
+Every graph gets its own ROS_DOMAIN_ID (claimed with a lock file so concurrent
+test runs on one machine never share one), localhost-only discovery and its own
+ROS_LOG_DIR. Node processes run in their own process group, and the group is
+killed when the graph closes, so no process outlives its test. Waiting is always
+on a condition (discovery, a message count) with a timeout, never a fixed sleep.
+"""
+import fcntl
+import importlib
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+
+DOMAIN_IDS = range(1, 101)
+_LOCK_DIR = Path(tempfile.gettempdir()) / 'nao_foql_domains'
+
+
+def claim_domain_id():
+    """Return (domain_id, lock_file) for a domain id no other process on this machine holds."""
+    _LOCK_DIR.mkdir(exist_ok=True)
+    start = os.getpid() % len(DOMAIN_IDS)
+    for offset in range(len(DOMAIN_IDS)):
+        domain_id = DOMAIN_IDS[(start + offset) % len(DOMAIN_IDS)]
+        lock_file = open(_LOCK_DIR / f'{domain_id}.lock', 'w')
+        try:
+            fcntl.flock(lock_file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock_file.close()
+            continue
+        return domain_id, lock_file
+    raise RuntimeError(f'all ROS domain ids {DOMAIN_IDS.start}-{DOMAIN_IDS.stop - 1} are in use on this machine')
+
+
+def isolated_env(domain_id, log_dir):
+    """The environment variables that isolate one graph's traffic and logs."""
+    return {
+        'ROS_DOMAIN_ID': str(domain_id),
+        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+        'ROS_LOG_DIR': str(log_dir),
+        'PYTHONUNBUFFERED': '1',
+    }
+
+
+def message_class(type_name):
+    """'geometry_msgs/msg/Point' or 'geometry_msgs/Point' -> the Python class."""
+    parts = type_name.split('/')
+    package, kind, name = (parts[0], 'msg', parts[1]) if len(parts) == 2 else parts
+    return getattr(importlib.import_module(f'{package}.{kind}'), name)
+
+
+class NodeProcess:
+    """One OS process of the graph, in its own process group, logging to a file."""
+
+    def __init__(self, name, argv, env, log_path):
+        self.name = name
+        self.log_path = log_path
+        self._log = open(log_path, 'wb')
+        self.popen = subprocess.Popen(
+            argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL, start_new_session=True)
+
+    @property
+    def pid(self):
+        return self.popen.pid
+
+    def running(self):
+        return self.popen.poll() is None
+
+    def log_tail(self, lines=30):
+        self._log.flush()
+        text = Path(self.log_path).read_text(errors='replace').splitlines()
+        return '\n'.join(text[-lines:])
+
+    def group_alive(self):
+        try:
+            os.killpg(self.pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return True
+        return True
+
+    def stop(self, timeout=10.0):
+        """SIGINT the group, then SIGKILL whatever is left after timeout; wait for the group to be gone."""
+        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGKILL, 5.0)):
+            if not self.group_alive():
+                break
+            try:
+                os.killpg(self.pid, sig)
+            except ProcessLookupError:
+                break
+            deadline = time.monotonic() + wait
+            while time.monotonic() < deadline:
+                self.popen.poll()
+                if not self.group_alive():
+                    break
+                time.sleep(0.02)
+        self.popen.wait(timeout=5.0)
+        self._log.close()
+        if self.group_alive():
+            raise RuntimeError(f'process group of {self.name} (pid {self.pid}) survived SIGKILL')
+        return self.popen.returncode
+
+
+class RosGraph:
+    """An isolated ROS graph for one test: a probe node in this process plus node processes."""
+
+    def __init__(self, work_dir):
+        self.work_dir = Path(work_dir)
+        self.domain_id, self._domain_lock = claim_domain_id()
+        log_dir = self.work_dir / 'ros_log'
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.env = dict(os.environ, **isolated_env(self.domain_id, log_dir))
+        self._saved_env = {key: os.environ.get(key) for key in self.env}
+        os.environ.update(self.env)
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=self.domain_id)
+        self.node = rclpy.create_node('test_probe', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.processes = []
+
+    def start(self, name, argv):
+        """Start argv (a list; a leading 'python' means this interpreter) as a node process."""
+        if argv[0] == 'python':
+            argv = [sys.executable] + list(argv[1:])
+        process = NodeProcess(name, argv, self.env, self.work_dir / f'{name}.log')
+        self.processes.append(process)
+        return process
+
+    def start_module(self, name, module, *args):
+        """Start `python -m module args...` as a node process."""
+        return self.start(name, ['python', '-m', module, *args])
+
+    def spin_until(self, condition, timeout, what):
+        """Spin the probe node until condition() is true; TimeoutError naming what and the logs."""
+        deadline = time.monotonic() + timeout
+        while not condition():
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise TimeoutError(f'timed out after {timeout:.1f} s waiting for {what}\n{self.describe_processes()}')
+            for process in self.processes:
+                if not process.running():
+                    raise RuntimeError(
+                        f'{process.name} exited with code {process.popen.returncode} while waiting for {what}\n'
+                        f'{process.log_tail()}')
+            self.executor.spin_once(timeout_sec=min(0.05, remaining))
+
+    def wait_for_publisher(self, topic, timeout=20.0):
+        self.spin_until(lambda: self.node.count_publishers(topic) > 0, timeout, f'a publisher on {topic}')
+
+    def wait_for_subscriber(self, topic, timeout=20.0):
+        self.spin_until(lambda: self.node.count_subscribers(topic) > 0, timeout, f'a subscriber on {topic}')
+
+    def subscribe(self, topic, msg_type, qos=10):
+        """Subscribe and return the list the messages are appended to."""
+        received = []
+        self.node.create_subscription(msg_type, topic, received.append, qos)
+        return received
+
+    def wait_for_messages(self, topic, msg_type, count=1, timeout=20.0, qos=10, received=None):
+        """Return the first `count` messages on topic (subscribing now unless `received` is given)."""
+        if received is None:
+            received = self.subscribe(topic, msg_type, qos)
+        self.spin_until(lambda: len(received) >= count, timeout, f'{count} message(s) on {topic}')
+        return received[:count]
+
+    def call(self, service_type, name, request, timeout=20.0):
+        """Call a service once it is available and return the response."""
+        client = self.node.create_client(service_type, name)
+        self.spin_until(client.service_is_ready, timeout, f'service {name}')
+        future = client.call_async(request)
+        self.spin_until(future.done, timeout, f'a response from {name}')
+        return future.result()
+
+    def describe_processes(self):
+        return '\n'.join(
+            f'--- {p.name} (pid {p.pid}, {"running" if p.running() else f"exit {p.popen.returncode}"}) ---\n'
+            f'{p.log_tail()}' for p in self.processes)
+
+    def close(self):
+        """Stop every process (none may outlive the test), then tear the probe down."""
+        survivors = []
+        for process in self.processes:
+            try:
+                process.stop()
+            except RuntimeError as error:
+                survivors.append(str(error))
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+        for key, value in self._saved_env.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+        self._domain_lock.close()
+        if survivors:
+            raise RuntimeError('; '.join(survivors))
