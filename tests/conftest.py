@@ -8,7 +8,7 @@ import pytest
 
 TESTS_DIR = Path(__file__).resolve().parent
 REPO_ROOT = TESTS_DIR.parent
-sys.path.insert(0, str(TESTS_DIR))
+sys.path[:0] = [str(TESTS_DIR), str(REPO_ROOT / 'scripts')]
 
 # rclpy sets up logging once per process, on the first init: keep it out of ~/.ros.
 os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='nao_foql_test_log_'))

@@ -7,7 +7,6 @@ killed when the graph closes, so no process outlives its test. Waiting is always
 on a condition (discovery, a message count) with a timeout, never a fixed sleep.
 """
 import fcntl
-import importlib
 import os
 import signal
 import subprocess
@@ -19,6 +18,7 @@ from pathlib import Path
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
+from rosgraph_types import message_class  # noqa: F401  (re-exported for tests)
 
 DOMAIN_IDS = range(1, 101)
 _LOCK_DIR = Path(tempfile.gettempdir()) / 'nao_foql_domains'
@@ -48,13 +48,6 @@ def isolated_env(domain_id, log_dir):
         'ROS_LOG_DIR': str(log_dir),
         'PYTHONUNBUFFERED': '1',
     }
-
-
-def message_class(type_name):
-    """'geometry_msgs/msg/Point' or 'geometry_msgs/Point' -> the Python class."""
-    parts = type_name.split('/')
-    package, kind, name = (parts[0], 'msg', parts[1]) if len(parts) == 2 else parts
-    return getattr(importlib.import_module(f'{package}.{kind}'), name)
 
 
 class NodeProcess:

@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Landmark.msg"
   "msg/LandmarkArray.msg"
   "msg/TrackingError.msg"
+  "msg/SimStatus.msg"
   "srv/PlanPath.srv"
   DEPENDENCIES std_msgs geometry_msgs nav_msgs
 )
