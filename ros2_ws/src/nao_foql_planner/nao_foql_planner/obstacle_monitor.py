@@ -1,0 +1,122 @@
+"""Obstacle monitor: when must avoidance start (paper section 3.3, d_ro <= 0.35 m)?
+
+d_ro is the smallest distance from the robot's centre (base_link) to a laser
+return. A single noisy beam must not start a plan, so a trigger needs at least
+`min_beams` returns inside the trigger distance (as Nav2's Collision Monitor
+counts points in a polygon). Only returns ahead of the robot count: an obstacle
+already passed, seen sideways by the 240 degree laser, needs no avoidance.
+
+Hysteresis: once an alert is raised, the same obstacle cannot raise another
+while the avoidance path is followed (walking along an obstacle's edge keeps
+d_ro near the safe distance by design). Only a return that is far from every
+point already reported and closer than the safe distance re-triggers.
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class MonitorConfig:
+    trigger_distance: float = 0.35   # d_ro threshold [m] (paper)
+    safe_distance: float = 0.3       # danger radius [m] (paper); re-trigger threshold while avoiding
+    min_beams: int = 3               # returns needed inside trigger_distance
+    sector_half_angle: float = math.radians(90.0)  # returns within this angle of the heading count
+    perception_radius: float = 1.5   # returns within this range are reported as obstacle points [m]
+    same_obstacle_radius: float = 0.15  # a return this close to a reported point is the same obstacle [m]
+    laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
+    laser_y: float = 0.0
+    laser_yaw: float = 0.0
+
+    def __post_init__(self):
+        for name in ('trigger_distance', 'safe_distance', 'perception_radius', 'same_obstacle_radius'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
+        if self.safe_distance > self.trigger_distance:
+            raise ValueError(f'safe_distance ({self.safe_distance}) must not exceed trigger_distance '
+                             f'({self.trigger_distance})')
+        if self.perception_radius < self.trigger_distance:
+            raise ValueError(f'perception_radius ({self.perception_radius}) must be >= trigger_distance '
+                             f'({self.trigger_distance})')
+        if not (isinstance(self.min_beams, int) and self.min_beams >= 1):
+            raise ValueError(f'min_beams must be an integer >= 1, got {self.min_beams!r}')
+        if not (0.0 < self.sector_half_angle <= math.pi):
+            raise ValueError(f'sector_half_angle must be in (0, pi] rad, got {self.sector_half_angle!r}')
+        for name in ('laser_x', 'laser_y', 'laser_yaw'):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f'{name} must be finite, got {getattr(self, name)!r}')
+
+
+def scan_points_in_base(ranges, angle_min, angle_increment, range_min, range_max, config):
+    """Valid returns of a LaserScan as (N, 2) points in base_link.
+
+    Inf (no return, REP 117), NaN and ranges outside [range_min, range_max] are dropped.
+    """
+    ranges = np.asarray(ranges, dtype=float)
+    angles = angle_min + angle_increment * np.arange(ranges.size) + config.laser_yaw
+    valid = np.isfinite(ranges) & (ranges >= range_min) & (ranges <= range_max)
+    r, a = ranges[valid], angles[valid]
+    return np.column_stack([config.laser_x + r * np.cos(a), config.laser_y + r * np.sin(a)])
+
+
+def base_to_map(points, pose):
+    """(N, 2) base_link points -> map, for a robot pose (x, y, yaw) in map."""
+    x, y, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    return np.column_stack([x + c * points[:, 0] - s * points[:, 1], y + s * points[:, 0] + c * points[:, 1]])
+
+
+@dataclass
+class Alert:
+    d_ro: float               # min distance to any return ahead [m]
+    beams_in_range: int       # returns ahead inside trigger_distance
+    obstacle_points: np.ndarray  # (N, 2) map frame, returns within perception_radius
+
+
+class ObstacleMonitor:
+    """Decides, scan by scan, whether to raise an obstacle alert."""
+
+    def __init__(self, config=MonitorConfig()):
+        self.config = config
+        self.avoiding = False
+        self._reported = np.empty((0, 2))
+
+    def start_avoiding(self):
+        """An avoidance path is being followed: suppress re-triggers by the reported obstacles."""
+        self.avoiding = True
+
+    def finish_avoiding(self):
+        """The avoidance path is done: obstacles ahead may trigger again."""
+        self.avoiding = False
+
+    def update(self, points_base, pose):
+        """Return an Alert if this scan (points in base_link, robot pose in map) must trigger, else None."""
+        config = self.config
+        points_base = np.asarray(points_base, dtype=float).reshape(-1, 2)
+        if not np.all(np.isfinite(pose)):
+            raise ValueError(f'pose must be finite, got {pose!r}')
+        distances = np.hypot(points_base[:, 0], points_base[:, 1])
+        ahead = np.abs(np.arctan2(points_base[:, 1], points_base[:, 0])) <= config.sector_half_angle
+        points_map = base_to_map(points_base, pose)
+        close = ahead & (distances <= config.trigger_distance)
+        if self.avoiding:
+            close &= distances <= config.safe_distance
+            if self._reported.size and close.any():
+                offsets = points_map[close][:, None, :] - self._reported[None, :, :]
+                gaps = np.linalg.norm(offsets, axis=2).min(axis=1)
+                close[np.flatnonzero(close)] = gaps > config.same_obstacle_radius
+        if np.count_nonzero(close) < config.min_beams:
+            return None
+        nearby = points_map[distances <= config.perception_radius]
+        self._reported = np.vstack([self._reported, nearby])
+        self.avoiding = True
+        return Alert(d_ro=float(distances[ahead].min()), beams_in_range=int(np.count_nonzero(close)),
+                     obstacle_points=nearby)
+
+    def d_ro(self, points_base):
+        """Minimum distance from the robot's centre to any return (all directions) [m]; inf if none."""
+        points_base = np.asarray(points_base, dtype=float).reshape(-1, 2)
+        return float(np.hypot(points_base[:, 0], points_base[:, 1]).min()) if len(points_base) else math.inf

@@ -1,0 +1,344 @@
+#!/usr/bin/env python3
+"""Start the nao-foql node graph and run the mission (there is no launch file here).
+
+Each node is a separate OS process started with its params YAML; bringup gives
+them an isolated environment (domain id, localhost discovery, log dir), waits
+for the graph, publishes the goal, shows progress and prefixed node logs, and
+stops everything on Ctrl-C/SIGTERM with no orphan processes. If a node dies it
+stops the robot, names the node with its last log lines and exits non-zero.
+
+    python scripts/bringup.py --scenario paper_two_obstacles --until-goal
+"""
+import argparse
+import collections
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from datetime import datetime
+from pathlib import Path
+
+from venv_bootstrap import REPO_ROOT, ensure_venv
+
+ensure_venv()
+
+import rclpy  # noqa: E402  (after the venv switch)
+from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+
+from mission_monitor import MissionMonitor  # noqa: E402
+from nao_foql_sim.scenario import ScenarioError, load_scenario  # noqa: E402
+
+SRC = REPO_ROOT / 'ros2_ws' / 'src'
+ALGORITHMS = ('traditional', 'optimized', 'foql')
+
+
+class NodeSpec:
+    """How to start one node of the graph."""
+
+    def __init__(self, name, package, module):
+        self.name = name
+        self.package = package
+        self.module = module
+
+    @property
+    def params_file(self):
+        return SRC / self.package / 'config' / f'{self.name}.yaml'
+
+
+NODE_SPECS = {spec.name: spec for spec in (
+    NodeSpec('nao_sim', 'nao_foql_sim', 'nao_foql_sim.sim_node'),
+    NodeSpec('nao_bridge', 'nao_foql_sim', 'nao_foql_sim.nao_bridge_node'),
+    NodeSpec('fastslam', 'nao_fastslam', 'nao_fastslam.fastslam_node'),
+    NodeSpec('obstacle_monitor', 'nao_foql_planner', 'nao_foql_planner.obstacle_monitor_node'),
+    NodeSpec('foql_planner', 'nao_foql_planner', 'nao_foql_planner.foql_planner_node'),
+    NodeSpec('fpi_controller', 'nao_fpi_controller', 'nao_fpi_controller.fpi_controller_node'),
+)}
+ROBOT_NODE = {'sim': 'nao_sim', 'nao': 'nao_bridge'}
+GRAPH_NODES = ['fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller']
+
+
+class NodeProcess:
+    """A node in its own process group; its output is prefixed and the tail kept for errors."""
+
+    def __init__(self, spec, argv, env, quiet, log_dir):
+        self.spec = spec
+        self.tail = collections.deque(maxlen=40)
+        self._log = open(log_dir / f'{spec.name}.log', 'w')
+        self._quiet = quiet
+        self.popen = subprocess.Popen(
+            argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+            start_new_session=True, text=True, bufsize=1)
+        self._reader = threading.Thread(target=self._read_output, daemon=True)
+        self._reader.start()
+
+    def _read_output(self):
+        for line in self.popen.stdout:
+            line = line.rstrip('\n')
+            self.tail.append(line)
+            self._log.write(line + '\n')
+            self._log.flush()
+            if not self._quiet:
+                print(f'[{self.spec.name}] {line}', flush=True)
+
+    def running(self):
+        return self.popen.poll() is None
+
+    def signal_group(self, sig):
+        try:
+            os.killpg(self.popen.pid, sig)
+        except ProcessLookupError:
+            pass
+
+    def group_alive(self):
+        try:
+            os.killpg(self.popen.pid, 0)
+            return True
+        except ProcessLookupError:
+            return False
+
+    def wait_gone(self, timeout):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.popen.poll()
+            if not self.group_alive():
+                return True
+            time.sleep(0.05)
+        return False
+
+    def stop(self, timeout=8.0):
+        """SIGINT, then SIGKILL after timeout; returns once the whole process group is gone."""
+        self.signal_group(signal.SIGINT)
+        if not self.wait_gone(timeout):
+            self.signal_group(signal.SIGKILL)
+            self.wait_gone(5.0)
+        self.popen.wait(timeout=5.0)
+        self._reader.join(timeout=2.0)
+        self._log.close()
+
+
+def parse_args(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--scenario', default='paper_two_obstacles', help='shipped scenario name or YAML path')
+    parser.add_argument('--algorithm', choices=ALGORITHMS, help='learner of foql_planner (default: its params file)')
+    parser.add_argument('--seed', type=int, help='seed of the simulator noise and of the learner')
+    parser.add_argument('--gui', action='store_true', help='open the pybullet window')
+    parser.add_argument('--robot', choices=sorted(ROBOT_NODE), default='sim', help='simulator or a real NAO')
+    parser.add_argument('--nao-ip', help='NAO address (with --robot nao)')
+    parser.add_argument('--nao-port', type=int, help='NAOqi port (with --robot nao, default 9559)')
+    parser.add_argument('--until-goal', action='store_true', help='exit when the goal is reached')
+    parser.add_argument('--timeout', type=float, help='give up after this many wall-clock seconds')
+    parser.add_argument('--summary', type=Path, help='also write summary.json to this path')
+    parser.add_argument('--record', type=Path, help='record all topics to this MCAP file (rosbag2 layout)')
+    parser.add_argument('--run-dir', type=Path, help='where summary.json and report.png go (default runs/<time>)')
+    parser.add_argument('--nodes', nargs='+', metavar='NODE',
+                        help=f'start only these nodes (of {", ".join(NODE_SPECS)}); the rest run elsewhere')
+    parser.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID or 42)')
+    parser.add_argument('--discovery-range', choices=['LOCALHOST', 'SUBNET'], default='LOCALHOST',
+                        help='ROS_AUTOMATIC_DISCOVERY_RANGE; SUBNET to spread nodes over machines')
+    parser.add_argument('--param', action='append', default=[], metavar='NODE:NAME:=VALUE',
+                        help='override one ROS parameter of one node (repeatable)')
+    parser.add_argument('--real-time-factor', type=float, help='simulator speed (0 = as fast as possible)')
+    parser.add_argument('--quiet', action='store_true', help='do not echo node logs (they are in the run dir)')
+    args = parser.parse_args(argv)
+    if args.robot == 'nao' and not args.nao_ip:
+        parser.error('--robot nao needs --nao-ip')
+    for name in args.nodes or []:
+        if name not in NODE_SPECS:
+            parser.error(f'--nodes: unknown node {name!r}; expected some of {", ".join(NODE_SPECS)}')
+    for override in args.param:
+        node, _, assignment = override.partition(':')
+        if node not in NODE_SPECS or ':=' not in assignment:
+            parser.error(f'--param {override!r}: expected NODE:NAME:=VALUE with NODE one of {", ".join(NODE_SPECS)}')
+    return args
+
+
+def node_overrides(args, scenario):
+    """ROS parameter overrides per node from the command-line flags."""
+    sim_time = args.robot == 'sim'
+    overrides = {name: [f'use_sim_time:={str(sim_time).lower()}'] for name in NODE_SPECS}
+    overrides['nao_sim'] += [f'scenario:={scenario.source}', f'gui:={str(args.gui).lower()}']
+    if args.seed is not None:
+        overrides['nao_sim'].append(f'seed:={args.seed}')
+        overrides['foql_planner'].append(f'seed:={args.seed}')
+        overrides['fastslam'].append(f'seed:={args.seed}')
+    if args.real_time_factor is not None:
+        overrides['nao_sim'].append(f'real_time_factor:={args.real_time_factor}')
+    if args.algorithm:
+        overrides['foql_planner'].append(f'algorithm:={args.algorithm}')
+    if args.nao_ip:
+        overrides['nao_bridge'].append(f'nao_ip:={args.nao_ip}')
+    if args.nao_port:
+        overrides['nao_bridge'].append(f'nao_port:={args.nao_port}')
+    for override in args.param:
+        node, _, assignment = override.partition(':')
+        overrides[node].append(assignment)
+    return overrides
+
+
+def node_argv(spec, overrides):
+    argv = [sys.executable, '-u', '-m', spec.module, '--ros-args', '-r', f'__node:={spec.name}']
+    if spec.params_file.is_file():
+        argv += ['--params-file', str(spec.params_file)]
+    for assignment in overrides:
+        argv += ['-p', assignment]
+    return argv
+
+
+class Bringup:
+    def __init__(self, args):
+        self.args = args
+        try:
+            self.scenario = load_scenario(args.scenario)
+        except ScenarioError as error:
+            sys.exit(f'bringup: {error}')
+        self.run_dir = args.run_dir or REPO_ROOT / 'runs' / datetime.now().strftime('%Y%m%d-%H%M%S')
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self.domain_id = args.domain_id if args.domain_id is not None else int(os.environ.get('ROS_DOMAIN_ID', 42))
+        self.env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain_id),
+                        ROS_AUTOMATIC_DISCOVERY_RANGE=args.discovery_range,
+                        ROS_LOG_DIR=str(self.run_dir / 'ros_log'), PYTHONUNBUFFERED='1')
+        self.env.pop('_ROS_WHEELS_BOOTSTRAP_COMPLETE', None)
+        os.environ.update({key: self.env[key] for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_LOG_DIR')})
+        selected = args.nodes or [ROBOT_NODE[args.robot]] + GRAPH_NODES
+        self.specs = [NODE_SPECS[name] for name in selected]
+        self.processes = []
+        self.stop_requested = None
+        self.started_wall = time.monotonic()
+
+    def _request_stop(self, signum, _frame):
+        self.stop_requested = signal.Signals(signum).name
+
+    def start_nodes(self):
+        overrides = node_overrides(self.args, self.scenario)
+        missing = [spec for spec in self.specs if not (SRC / spec.package / spec.package /
+                                                         (spec.module.split('.')[-1] + '.py')).is_file()]
+        if missing:
+            names = ', '.join(spec.name for spec in missing)
+            raise SystemExit(f'bringup: not implemented yet: {names} (module missing); nothing was started')
+        for spec in self.specs:
+            self.processes.append(NodeProcess(spec, node_argv(spec, overrides[spec.name]), self.env,
+                                              self.args.quiet, self.run_dir))
+        print(f'bringup: started {", ".join(spec.name for spec in self.specs)} '
+              f'(ROS_DOMAIN_ID={self.domain_id}, ROS_AUTOMATIC_DISCOVERY_RANGE={self.args.discovery_range}); '
+              f'to watch from another terminal: export ROS_DOMAIN_ID={self.domain_id} '
+              f'ROS_AUTOMATIC_DISCOVERY_RANGE={self.args.discovery_range}', flush=True)
+
+    def dead_node(self):
+        return next((process for process in self.processes if not process.running()), None)
+
+    def stop_robot(self, node):
+        """Stop the controller first, then command zero velocity so the robot stands still."""
+        controller = next((p for p in self.processes if p.spec.name == 'fpi_controller' and p.running()), None)
+        if controller:
+            controller.stop()
+        publisher = node.create_publisher(Twist, '/cmd_vel', 10)
+        for _ in range(3):
+            publisher.publish(Twist())
+
+    def run(self):
+        signal.signal(signal.SIGINT, self._request_stop)
+        signal.signal(signal.SIGTERM, self._request_stop)
+        rclpy.init(domain_id=self.domain_id)
+        node = rclpy.create_node('bringup', parameter_overrides=[
+            rclpy.parameter.Parameter('use_sim_time', value=self.args.robot == 'sim')])
+        monitor = MissionMonitor(node, self.scenario)
+        recorder = None
+        if self.args.record:
+            from mcap_recorder import McapRecorder
+            recorder = McapRecorder(node, self.args.record)
+        exit_code, reason = 0, 'finished'
+        try:
+            self.start_nodes()
+            self.wait_for_graph(node)
+            monitor.publish_goal(self._goal_publisher(node))
+            exit_code, reason = self.supervise(node, monitor)
+        except SystemExit as error:
+            exit_code, reason = 1, str(error)
+        finally:
+            if exit_code != 0 or self.stop_requested:
+                self.stop_robot(node)
+            self.stop_all()
+            if recorder:
+                recorder.close()
+                print(f'bringup: recorded {sum(recorder.message_counts.values())} messages on '
+                      f'{len(recorder.message_counts)} topics to {self.args.record}')
+            summary = monitor.summary(wall_time_s=time.monotonic() - self.started_wall)
+            self.write_outputs(monitor, summary)
+            node.destroy_node()
+            rclpy.try_shutdown()
+        print(f'bringup: {reason}', flush=True)
+        return exit_code
+
+    def _goal_publisher(self, node):
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        return node.create_publisher(PoseStamped, '/goal_pose', latched)
+
+    def wait_for_graph(self, node, timeout=60.0):
+        """Wait until every started node is visible in the graph (discovery, not a fixed sleep)."""
+        expected = {spec.name for spec in self.specs}
+        deadline = time.monotonic() + timeout
+        while not expected <= set(node.get_node_names()):
+            self.check_alive()
+            if self.stop_requested:
+                raise SystemExit(f'stopped by {self.stop_requested} while starting')
+            if time.monotonic() > deadline:
+                raise SystemExit(f'nodes not discovered after {timeout:.0f} s: '
+                                 f'{", ".join(sorted(expected - set(node.get_node_names())))}')
+            rclpy.spin_once(node, timeout_sec=0.1)
+        print(f'bringup: graph up after {time.monotonic() - self.started_wall:.1f} s', flush=True)
+
+    def check_alive(self):
+        dead = self.dead_node()
+        if dead:
+            dead.popen.wait()
+            last = '\n'.join(f'    {line}' for line in list(dead.tail)[-15:])
+            raise SystemExit(f'node {dead.spec.name} died with exit code {dead.popen.returncode}; '
+                             f'robot stopped. Its last log lines:\n{last}')
+
+    def supervise(self, node, monitor):
+        last_progress = 0.0
+        while True:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            self.check_alive()
+            if self.stop_requested:
+                return 0, f'stopped by {self.stop_requested}; all nodes stopped'
+            elapsed = time.monotonic() - self.started_wall
+            if monitor.goal_reached and self.args.until_goal:
+                return 0, f'goal reached: {monitor.progress_line()}'
+            if self.args.timeout is not None and elapsed > self.args.timeout:
+                return 2, f'timeout after {self.args.timeout:.0f} s before the goal: {monitor.progress_line()}'
+            if elapsed - last_progress >= 2.0:
+                last_progress = elapsed
+                print(f'bringup: {monitor.progress_line()}', flush=True)
+
+    def stop_all(self):
+        for process in reversed(self.processes):
+            process.stop()
+        leftovers = [p.spec.name for p in self.processes if p.group_alive()]
+        if leftovers:
+            print(f'bringup: could not stop {", ".join(leftovers)}', file=sys.stderr)
+
+    def write_outputs(self, monitor, summary):
+        with open(self.run_dir / 'summary.json', 'w') as output:
+            json.dump(summary, output, indent=2)
+        if self.args.summary:
+            self.args.summary.parent.mkdir(parents=True, exist_ok=True)
+            self.args.summary.write_text(json.dumps(summary, indent=2))
+        try:
+            monitor.render_report(self.run_dir / 'report.png')
+        except ValueError as error:
+            print(f'bringup: no report.png: {error}', file=sys.stderr)
+        print(f'bringup: run directory {self.run_dir}', flush=True)
+
+
+def main(argv=None):
+    return Bringup(parse_args(argv)).run()
+
+
+if __name__ == '__main__':
+    sys.exit(main())
