@@ -7,7 +7,9 @@ follows an avoidance path under the paper's motion model R_t = R_{t-1} + u_t + n
 seed's noise: no correction (the open-loop plan), PI^alpha (Eq. 9, kp 0.9,
 ki 0.1, alpha 0.1), and as anchors an ordinary PI (alpha = 1) and a P controller.
 The controllers see the true pose, as if FastSLAM were exact, unless
---pose-noise-m / --pose-noise-rad add estimate noise.
+--pose-noise-m / --pose-noise-rad add estimate noise. --drift adds a constant
+base_link velocity error to every command the walker executes (a walk that veers
+systematically, which zero-mean Eq. 1 noise does not model).
 
     fpi_noise.py --seeds 20 --json fpi_noise.json --plot docs/img/fpi
     fpi_noise.py --memory-sweep memory.json       # accuracy vs GL memory length
@@ -21,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from nao_foql_sim.motion_model import noisy_increment
-from nao_fpi_controller.controller import DEFAULT_MEMORY_LENGTH, PAPER_GAINS, AxisGains, FractionalPIController
+from nao_fpi_controller.controller import DEFAULT_MEMORY_S, PAPER_GAINS, AxisGains, FractionalPIController
 from nao_fpi_controller.fractional import FractionalIntegrator
 from nao_fpi_controller.limits import DEFAULT_WALKING_SPEED_MPS
 from nao_fpi_controller.tracker import (DEFAULT_RATE_HZ, DesiredTrajectory, PathTracker, TrackerConfig,
@@ -55,8 +57,8 @@ def walk(pose: np.ndarray, command: np.ndarray, dt: float, q: float, rng: np.ran
 
 
 def simulate(path, gains: AxisGains | None, q: float, seed: int, rate_hz: float = DEFAULT_RATE_HZ,
-             speed: float = DEFAULT_WALKING_SPEED_MPS, memory_length: int = DEFAULT_MEMORY_LENGTH,
-             settle_s: float = 10.0, pose_noise=(0.0, 0.0)) -> dict:
+             speed: float = DEFAULT_WALKING_SPEED_MPS, memory_s: float = DEFAULT_MEMORY_S,
+             settle_s: float = 10.0, pose_noise=(0.0, 0.0), drift=(0.0, 0.0, 0.0)) -> dict:
     """Run one walk; return times, true poses, desired poses, whether and when the goal was reached.
 
     gains None is the open-loop plan: the walker executes the path's velocities in
@@ -69,9 +71,9 @@ def simulate(path, gains: AxisGains | None, q: float, seed: int, rate_hz: float 
     tracker = None
     if gains is not None:
         tracker = PathTracker(TrackerConfig(rate_hz=rate_hz, walking_speed_mps=speed, gains=(gains,) * 3,
-                                            memory_length=memory_length))
+                                            memory_s=memory_s))
         tracker.set_path(path, 0.0)
-    pose, _ = trajectory.sample(0.0)
+    pose = trajectory.pose(0.0)
     end_time = trajectory.duration + (0.0 if tracker is None else settle_s)
     times, actual, desired = [], [], []
     reached_at = None
@@ -79,8 +81,8 @@ def simulate(path, gains: AxisGains | None, q: float, seed: int, rate_hz: float 
         t = step * dt
         if tracker is None:
             progress = min(speed * t, trajectory.length)
-            reference, _ = trajectory.sample(progress)
-            command = trajectory.body_velocity(progress)
+            reference = trajectory.pose(progress)
+            command = trajectory.body_velocity(progress, dt)
         else:
             estimate = pose + estimate_rng.normal(size=3) * np.array([pose_noise[0], pose_noise[0], pose_noise[1]])
             result = tracker.update(estimate, t)
@@ -92,7 +94,7 @@ def simulate(path, gains: AxisGains | None, q: float, seed: int, rate_hz: float 
         desired.append(reference)
         if reached_at is not None:
             break
-        pose = walk(pose, command, dt, q, motion_rng)
+        pose = walk(pose, command + np.asarray(drift), dt, q, motion_rng)
     return {'t': np.array(times), 'actual': np.array(actual), 'desired': np.array(desired),
             'goal': trajectory.goal, 'duration': trajectory.duration, 'reached_at': reached_at}
 
@@ -216,7 +218,7 @@ def memory_sweep(path, q: float, seeds: int, lengths, rate_hz: float) -> list[di
     sample_time = 1.0 / rate_hz
     rows = []
     for length in lengths:
-        per_seed = [run_metrics(simulate(path, PAPER_GAINS, q, seed, rate_hz=rate_hz, memory_length=length))
+        per_seed = [run_metrics(simulate(path, PAPER_GAINS, q, seed, rate_hz=rate_hz, memory_s=length * sample_time))
                     for seed in range(seeds)]
         rows.append({
             'memory_length': length, 'memory_s': length * sample_time,
@@ -239,12 +241,14 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--seeds', type=int, default=20)
     parser.add_argument('--q', type=float, default=PAPER_Q, help='Eq. 1 noise std per 0.1 m of travel')
-    parser.add_argument('--path-json', help='path to follow, [[x, y], ...] in metres (default: built-in avoidance path)')
+    parser.add_argument('--path-json', help='path to follow, [[x, y], ...] in metres (default: the built-in one)')
     parser.add_argument('--rate', type=float, default=DEFAULT_RATE_HZ, help='control rate [Hz]')
     parser.add_argument('--speed', type=float, default=DEFAULT_WALKING_SPEED_MPS, help='walking speed [m/s]')
-    parser.add_argument('--memory', type=int, default=DEFAULT_MEMORY_LENGTH, help='GL memory length [samples]')
+    parser.add_argument('--memory-s', type=float, default=DEFAULT_MEMORY_S, help='GL memory window [s]')
     parser.add_argument('--pose-noise-m', type=float, default=0.0, help='std of the pose estimate position noise')
     parser.add_argument('--pose-noise-rad', type=float, default=0.0, help='std of the pose estimate heading noise')
+    parser.add_argument('--drift', type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=('VX', 'VY', 'WZ'),
+                        help='constant base_link velocity error of the walk [m/s m/s rad/s]')
     parser.add_argument('--json', help='write the summary here')
     parser.add_argument('--plot', help='write fig10_trajectories.png and fig11_errors.png into this directory')
     parser.add_argument('--memory-sweep', metavar='JSON', help='instead: write the memory-length table here')
@@ -259,9 +263,10 @@ def main(argv=None) -> None:
             print(json.dumps(row))
         return
     summary, runs = experiment(path, args.q, args.seeds, rate_hz=args.rate, speed=args.speed,
-                               memory_length=args.memory, pose_noise=(args.pose_noise_m, args.pose_noise_rad))
-    summary.update(rate_hz=args.rate, speed_mps=args.speed, memory_length=args.memory,
-                   pose_noise_m=args.pose_noise_m, pose_noise_rad=args.pose_noise_rad)
+                               memory_s=args.memory_s, pose_noise=(args.pose_noise_m, args.pose_noise_rad),
+                               drift=tuple(args.drift))
+    summary.update(rate_hz=args.rate, speed_mps=args.speed, memory_s=args.memory_s,
+                   pose_noise_m=args.pose_noise_m, pose_noise_rad=args.pose_noise_rad, drift=list(args.drift))
     text = json.dumps(summary, indent=2)
     print(text)
     if args.json:

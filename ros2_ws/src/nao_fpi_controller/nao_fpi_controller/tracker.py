@@ -1,0 +1,272 @@
+"""Path tracking: a time-parameterised desired trajectory, feed-forward and PI^alpha correction.
+
+The desired pose x_D(t) moves along the path (map frame, waypoints about 0.1 m
+apart) at the walking speed. The command in base_link is the feed-forward
+velocity of x_D plus the PI^alpha correction of e = x_D - x_R (paper Eq. 9),
+saturated to the NAO's walking limits. When x_D has reached the last waypoint
+and the robot is within the goal tolerance, the goal is reached (latched until
+the next path) and the command is zero.
+
+If the robot falls more than `max_lead_m` behind x_D (blocked, or slower than
+commanded), x_D waits for it instead of running ahead: a far-away reference
+would make the robot cut across the avoidance path's corners.
+"""
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .controller import (AXES, DEFAULT_MEMORY_S, DEFAULT_SAMPLE_TIME_S, PAPER_GAINS, AxisGains,
+                         FractionalPIController)
+from .limits import DEFAULT_WALKING_SPEED_MPS, NAO_WALK_LIMITS, WalkLimits
+
+PATH_SPACING_M = 0.1
+DEFAULT_RATE_HZ = 1.0 / DEFAULT_SAMPLE_TIME_S
+DEFAULT_GOAL_TOLERANCE_M = 0.05
+DEFAULT_MAX_LEAD_M = 0.25
+
+
+def wrap_angle(angle):
+    """Wrap angle(s) to [-pi, pi)."""
+    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def validate_path(path, stamps=None) -> np.ndarray:
+    """Return the path as a float (N, 2) or (N, 3) array without repeated consecutive points.
+
+    Raises ValueError with the reason for an empty path, a wrong shape, a NaN or
+    infinite value, stamps that decrease, or fewer than two distinct points.
+    """
+    points = np.asarray(path, dtype=float)
+    if points.size == 0:
+        raise ValueError('path is empty')
+    if points.ndim != 2 or points.shape[1] not in (2, 3):
+        raise ValueError(f'path must have shape (N, 2) [x, y] or (N, 3) [x, y, yaw], got {points.shape}')
+    bad = np.flatnonzero(~np.all(np.isfinite(points), axis=1))
+    if bad.size:
+        raise ValueError(f'path pose {bad[0]} is not finite: {points[bad[0]].tolist()}')
+    if stamps is not None:
+        stamps = np.asarray(stamps, dtype=float)
+        if stamps.shape != (points.shape[0],) or not np.all(np.isfinite(stamps)):
+            raise ValueError(f'stamps must be {points.shape[0]} finite times, got {stamps!r}')
+        decreasing = np.flatnonzero(np.diff(stamps) < 0.0)
+        if decreasing.size:
+            k = decreasing[0]
+            raise ValueError(f'path stamps are not monotonic: pose {k + 1} at {stamps[k + 1]} s '
+                             f'comes before pose {k} at {stamps[k]} s')
+    if points.shape[0] < 2:
+        raise ValueError('path has a single pose; at least two are needed to define a direction')
+    step = np.hypot(*np.diff(points[:, :2], axis=0).T)
+    keep = np.concatenate(([True], step > 1e-9))
+    points = points[keep]
+    if points.shape[0] < 2:
+        raise ValueError('path has zero length: all its poses are at the same position')
+    return points
+
+
+def straight_line_path(start, goal, spacing: float = PATH_SPACING_M) -> np.ndarray:
+    """Return the (N, 2) straight line from start (x, y[, yaw]) to goal (x, y[, ...]), points <= spacing apart."""
+    start_xy = np.asarray(start, dtype=float)[:2]
+    goal_xy = np.asarray(goal, dtype=float)[:2]
+    if start_xy.shape != (2,) or not np.all(np.isfinite(start_xy)):
+        raise ValueError(f'start must hold a finite x and y, got {start!r}')
+    if goal_xy.shape != (2,) or not np.all(np.isfinite(goal_xy)):
+        raise ValueError(f'goal must hold a finite x and y, got {goal!r}')
+    if not (np.isfinite(spacing) and spacing > 0.0):
+        raise ValueError(f'spacing must be a finite number > 0 m, got {spacing!r}')
+    distance = float(np.hypot(*(goal_xy - start_xy)))
+    if distance < 1e-9:
+        raise ValueError(f'start {start_xy.tolist()} and goal {goal_xy.tolist()} coincide: no line to follow')
+    segments = int(np.ceil(distance / spacing - 1e-9))
+    fractions = np.linspace(0.0, 1.0, segments + 1)[:, None]
+    return start_xy + fractions * (goal_xy - start_xy)
+
+
+class DesiredTrajectory:
+    """The path as a function of arc length s: pose [x, y, yaw] and its derivative.
+
+    Without yaw in the path, the waypoint heading is the mean direction of its two
+    segments, so the heading turns smoothly along each segment instead of jumping
+    at the 45/90 degree corners of a checkerboard path.
+    """
+
+    def __init__(self, path, speed: float):
+        points = validate_path(path)
+        if not (np.isfinite(speed) and speed > 0.0):
+            raise ValueError(f'speed must be a finite number > 0 m/s, got {speed!r}')
+        self.speed = float(speed)
+        self.xy = points[:, :2]
+        deltas = np.diff(self.xy, axis=0)
+        self.segment_lengths = np.hypot(deltas[:, 0], deltas[:, 1])
+        self.tangents = deltas / self.segment_lengths[:, None]
+        self.arc = np.concatenate(([0.0], np.cumsum(self.segment_lengths)))
+        if points.shape[1] == 3:
+            self.yaws = wrap_angle(points[:, 2])
+        else:
+            directions = np.concatenate((self.tangents[:1], self.tangents[:-1] + self.tangents[1:], self.tangents[-1:]))
+            # A U-turn has no mean direction: face the outgoing segment.
+            opposite = np.hypot(directions[:, 0], directions[:, 1]) < 1e-9
+            directions[opposite] = np.concatenate((self.tangents, self.tangents[-1:]))[opposite]
+            self.yaws = np.arctan2(directions[:, 1], directions[:, 0])
+        self.yaw_changes = wrap_angle(np.diff(self.yaws))
+
+    @property
+    def length(self) -> float:
+        return float(self.arc[-1])
+
+    @property
+    def duration(self) -> float:
+        return self.length / self.speed
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self.xy[-1]
+
+    def pose(self, s: float) -> np.ndarray:
+        """Return the desired pose [x, y, yaw] at arc length s (clamped to the path)."""
+        s = min(max(float(s), 0.0), self.length)
+        k = min(int(np.searchsorted(self.arc, s, side='right')) - 1, self.segment_lengths.size - 1)
+        along = s - self.arc[k]
+        x, y = self.xy[k] + along * self.tangents[k]
+        yaw = wrap_angle(self.yaws[k] + along / self.segment_lengths[k] * self.yaw_changes[k])
+        return np.array([x, y, yaw])
+
+    def velocity(self, s: float, period: float) -> np.ndarray:
+        """Mean map-frame velocity [vx, vy, wz] of the desired pose over the next control period from s.
+
+        A command held for one period (as /cmd_vel is) moves the robot by exactly the
+        desired displacement; the instantaneous derivative would lag one period at
+        every corner.
+        """
+        start, end = self.pose(s), self.pose(s + self.speed * period)
+        return np.array([end[0] - start[0], end[1] - start[1], wrap_angle(end[2] - start[2])]) / period
+
+    def body_velocity(self, s: float, period: float) -> np.ndarray:
+        """Velocity [vx, vy, wz] in the desired pose's own frame: the open-loop plan with no pose feedback."""
+        return to_robot_frame(self.velocity(s, period), self.pose(s)[2])
+
+
+def to_robot_frame(map_vector, yaw: float) -> np.ndarray:
+    """Rotate [x, y, angle] from the map frame into a frame with heading yaw (the angle is unchanged)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    x, y, angle = map_vector
+    return np.array([c * x + s * y, -s * x + c * y, angle])
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Tracker settings; the defaults are the paper's gains and the NAO's walk."""
+
+    rate_hz: float = DEFAULT_RATE_HZ
+    walking_speed_mps: float = DEFAULT_WALKING_SPEED_MPS
+    goal_tolerance_m: float = DEFAULT_GOAL_TOLERANCE_M
+    gains: Sequence[AxisGains] = (PAPER_GAINS,) * len(AXES)
+    memory_s: float = DEFAULT_MEMORY_S
+    limits: WalkLimits = NAO_WALK_LIMITS
+    max_lead_m: float = DEFAULT_MAX_LEAD_M
+
+    def __post_init__(self):
+        for name, may_be_infinite in (('rate_hz', False), ('memory_s', False), ('goal_tolerance_m', False),
+                                      ('max_lead_m', True)):
+            value = getattr(self, name)
+            if (isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0.0
+                    or (value == np.inf and not may_be_infinite)):
+                raise ValueError(f'{name} must be a {"" if may_be_infinite else "finite "}number > 0, got {value!r}')
+        self.limits.clamp_walking_speed(self.walking_speed_mps)
+
+    @property
+    def memory_length(self) -> int:
+        """The GL memory window in samples at the control rate (at least one)."""
+        return max(1, round(self.memory_s * self.rate_hz))
+
+
+@dataclass(frozen=True)
+class TrackingCommand:
+    """One tracker step: what goes on /cmd_vel and what goes on /fpi/error."""
+
+    vx: float
+    vy: float
+    wz: float
+    longitudinal_error: float
+    lateral_error: float
+    heading_error: float
+    position_error: float
+    desired_pose: np.ndarray
+    correction: np.ndarray
+    goal_reached: bool
+
+    @property
+    def velocity(self) -> np.ndarray:
+        return np.array([self.vx, self.vy, self.wz])
+
+
+class PathTracker:
+    """Follows one path at a time; call set_path when a path arrives, update at the control rate."""
+
+    def __init__(self, config: TrackerConfig = TrackerConfig()):
+        self.config = config
+        self.speed = config.limits.clamp_walking_speed(config.walking_speed_mps)
+        self.controller = FractionalPIController(
+            config.gains, 1.0 / config.rate_hz, config.memory_length,
+            output_lower=config.limits.lower, output_upper=config.limits.upper)
+        self.trajectory = None
+        self._progress = 0.0
+        self._last_time = None
+        self._goal_reached = False
+
+    @property
+    def has_path(self) -> bool:
+        return self.trajectory is not None
+
+    @property
+    def goal_reached(self) -> bool:
+        return self._goal_reached
+
+    def set_path(self, path, t: float, stamps=None) -> None:
+        """Start following a new path at time t [s]: the desired pose restarts at its first point."""
+        if not np.isfinite(t):
+            raise ValueError(f't must be a finite time in seconds, got {t!r}')
+        self.trajectory = DesiredTrajectory(validate_path(path, stamps), self.speed)
+        self.controller.reset()
+        self._progress = 0.0
+        self._last_time = float(t)
+        self._goal_reached = False
+
+    def clear(self) -> None:
+        """Drop the path (the robot holds still until the next one)."""
+        self.trajectory = None
+        self.controller.reset()
+        self._goal_reached = False
+
+    def update(self, pose, t: float) -> TrackingCommand:
+        """Return the command for the robot at pose (x, y, yaw) in the map frame at time t [s]."""
+        if self.trajectory is None:
+            raise RuntimeError('no path to track: call set_path first')
+        pose = np.asarray(pose, dtype=float)
+        if pose.shape != (3,) or not np.all(np.isfinite(pose)):
+            raise ValueError(f'pose must be three finite values (x, y, yaw), got {pose!r}')
+        if not np.isfinite(t) or t < self._last_time:
+            raise ValueError(f't must be a finite time not before the previous update ({self._last_time} s), got {t!r}')
+        elapsed = t - self._last_time
+        self._last_time = float(t)
+        waiting = np.hypot(*(self.trajectory.pose(self._progress)[:2] - pose[:2])) > self.config.max_lead_m
+        if not (waiting or self._goal_reached):
+            self._progress = min(self._progress + self.speed * elapsed, self.trajectory.length)
+        desired = self.trajectory.pose(self._progress)
+        map_velocity = np.zeros(3) if waiting else self.trajectory.velocity(self._progress, self.controller.sample_time)
+        difference = np.array([desired[0] - pose[0], desired[1] - pose[1], wrap_angle(desired[2] - pose[2])])
+        error = to_robot_frame(difference, pose[2])
+        position_error = float(np.hypot(difference[0], difference[1]))
+        finished = self._progress >= self.trajectory.length
+        if self._goal_reached or (finished and position_error <= self.config.goal_tolerance_m):
+            if not self._goal_reached:
+                self.controller.reset()
+            self._goal_reached = True
+            command, correction = np.zeros(3), np.zeros(3)
+        else:
+            command, correction = self.controller.step(error, to_robot_frame(map_velocity, pose[2]))
+        return TrackingCommand(
+            vx=float(command[0]), vy=float(command[1]), wz=float(command[2]),
+            longitudinal_error=float(error[0]), lateral_error=float(error[1]), heading_error=float(error[2]),
+            position_error=position_error, desired_pose=desired, correction=correction,
+            goal_reached=self._goal_reached)
