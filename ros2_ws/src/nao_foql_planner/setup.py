@@ -21,6 +21,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'obstacle_monitor = nao_foql_planner.obstacle_monitor_node:main',
         ],
     },
 )

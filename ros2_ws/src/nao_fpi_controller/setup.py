@@ -21,6 +21,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'fpi_controller = nao_fpi_controller.fpi_controller_node:main',
         ],
     },
 )

@@ -1,0 +1,24 @@
+# fpi_controller: fractional PI^alpha path tracking (paper Eq. 9), defaults from the paper.
+fpi_controller:
+  ros__parameters:
+    rate_hz: 10.0              # control rate; the GL sample time is 1 / rate_hz
+    walking_speed_mps: 0.1     # speed of the desired pose along the path (clamped to max_forward_mps)
+    goal_tolerance_m: 0.05
+    memory_s: 30.0             # Grunwald-Letnikov short memory (docs/fpi.md: accuracy vs length)
+    max_lead_m: 0.25           # the desired pose waits when the robot is this far behind
+    pose_timeout: 0.5          # /slam/pose older than this -> zero velocity
+    # G(s) = kp + ki / s^alpha per robot-frame axis; each must lie in (0, 2).
+    kp_longitudinal: 0.9
+    ki_longitudinal: 0.1
+    alpha_longitudinal: 0.1
+    kp_lateral: 0.9
+    ki_lateral: 0.1
+    alpha_lateral: 0.1
+    kp_heading: 0.9
+    ki_heading: 0.1
+    alpha_heading: 0.1
+    # NAO walking limits (nao_fpi_controller/limits.py says where they come from).
+    max_forward_mps: 0.16
+    max_backward_mps: 0.08
+    max_lateral_mps: 0.06
+    max_yaw_rate_rps: 0.5
