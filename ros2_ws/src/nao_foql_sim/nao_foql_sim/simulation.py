@@ -1,0 +1,247 @@
+"""The simulated NAO in its room, stepped in sim time: what the sim node publishes comes from here.
+
+One `step()` advances one control period (1/control_rate_hz, default 20 ms):
+the watchdog, the walker (true pose with the paper's noise, odometry without),
+the gait, the pybullet pose, the collision check; every scan period (0.1 s at
+10 Hz) the step also returns a laser scan taken at the new pose. Nothing here
+reads a wall clock, so a run is fully determined by the scenario, the config
+(its seed included) and the commands; RealTimePacer is the optional link to
+wall time.
+"""
+from dataclasses import dataclass, field
+from math import isfinite
+import time
+from typing import NamedTuple
+
+import numpy as np
+
+from nao_foql_sim.collisions import CollisionMonitor
+from nao_foql_sim.laser import HeadLaser, LaserSpec
+from nao_foql_sim.robot_model import JOINT_NAMES, base_to_laser
+from nao_foql_sim.walker import PlanarState, Walker, WalkLimits
+from nao_foql_sim.world import MODELS, World
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Everything about a run that is not the scenario."""
+
+    control_rate_hz: float = 50.0
+    laser: LaserSpec = field(default_factory=LaserSpec)
+    limits: WalkLimits = field(default_factory=WalkLimits)
+    motion_noise_q: float | None = None   # None: the scenario's motion_noise_q
+    command_timeout_s: float = 0.5
+    contact_margin_m: float = 0.005
+    seed: int = 0
+    gui: bool = False
+    model: str = 'primitive'
+    ray_threads: int = 1
+
+    def __post_init__(self):
+        if not (isfinite(self.control_rate_hz) and self.control_rate_hz > 0.0):
+            raise ValueError(f'control_rate_hz must be a finite number > 0, got {self.control_rate_hz!r}')
+        ratio = self.control_rate_hz / self.laser.rate_hz
+        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
+            raise ValueError(f'control_rate_hz must be a whole multiple of the laser rate '
+                             f'({self.laser.rate_hz!r} Hz), got {self.control_rate_hz!r}')
+        if self.motion_noise_q is not None and not (isfinite(self.motion_noise_q) and self.motion_noise_q >= 0.0):
+            raise ValueError(f'motion_noise_q must be None or a finite number >= 0, got {self.motion_noise_q!r}')
+        if self.model not in MODELS:
+            raise ValueError(f'model must be one of {MODELS}, got {self.model!r}')
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f'seed must be an int >= 0, got {self.seed!r}')
+        if not isinstance(self.ray_threads, int) or self.ray_threads < 0:
+            raise ValueError(f'ray_threads must be an int >= 0 (0: let Bullet decide), got {self.ray_threads!r}')
+
+    @property
+    def control_period(self) -> float:
+        return 1.0 / self.control_rate_hz
+
+    @property
+    def steps_per_scan(self) -> int:
+        return round(self.control_rate_hz / self.laser.rate_hz)
+
+
+class SimStatus(NamedTuple):
+    sim_time: float
+    collisions: int
+    min_clearance: float      # m, smallest robot-obstacle surface distance so far; inf: none within 1 m
+    touching: int             # obstacles in contact now
+
+
+class Simulation:
+    """A scenario's world, the walking NAO and its head laser, advanced one control period per step()."""
+
+    def __init__(self, scenario, config: SimConfig = SimConfig()):
+        self.scenario = scenario
+        self.config = config
+        self.motion_noise_q = scenario.motion_noise_q if config.motion_noise_q is None else config.motion_noise_q
+        self.world = World(scenario, gui=config.gui, model=config.model)
+        try:
+            self.laser_offset = base_to_laser()
+            self.collision_monitor = CollisionMonitor(self.world.client, self.world.robot_id,
+                                                      self.world.collidable_ids, contact_margin=config.contact_margin_m)
+            self._step_count = 0
+            self._start_run()
+        except BaseException:
+            self.world.close()
+            raise
+
+    def _start_run(self) -> None:
+        motion_seed, laser_seed = np.random.SeedSequence(self.config.seed).spawn(2)
+        start = self.scenario.start
+        self.walker = Walker((start.x, start.y, start.yaw), self.motion_noise_q, np.random.default_rng(motion_seed),
+                             self.config.limits, self.config.command_timeout_s)
+        self.laser = HeadLaser(self.world.client, self.config.laser, np.random.default_rng(laser_seed),
+                               self.config.ray_threads)
+        self.collision_monitor.reset()
+        self._pose_robot()
+        self.collision_monitor.update()
+
+    @property
+    def dt(self) -> float:
+        return self.config.control_period
+
+    @property
+    def sim_time(self) -> float:
+        """Seconds of simulated time since the start (counted in whole steps, so it never drifts)."""
+        return self._step_count * self.config.control_period
+
+    @property
+    def collisions(self) -> int:
+        return self.collision_monitor.count
+
+    @property
+    def min_clearance(self) -> float:
+        return self.collision_monitor.min_clearance
+
+    @property
+    def joint_names(self) -> tuple:
+        return JOINT_NAMES
+
+    def set_command(self, vx: float, vy: float, wz: float, t: float | None = None) -> None:
+        """A /cmd_vel: body-frame velocity (m/s, rad/s) received at sim time t (default: now)."""
+        self.walker.command(vx, vy, wz, self.sim_time if t is None else t)
+
+    def step(self) -> np.ndarray | None:
+        """Advance one control period; return the scan taken at its end when one is due, else None."""
+        self.walker.advance(self.sim_time, self.dt)
+        self._step_count += 1
+        self._pose_robot()
+        self.collision_monitor.update()
+        if self._step_count % self.config.steps_per_scan == 0:
+            return self.scan()
+        return None
+
+    def _pose_robot(self) -> None:
+        truth = self.walker.ground_truth()
+        self.world.set_robot_state(truth.x, truth.y, truth.yaw, self.walker.joint_positions())
+
+    def scan(self) -> np.ndarray:
+        """Ranges of one scan from the true laser pose now (beam order of config.laser)."""
+        truth = self.walker.ground_truth()
+        c, s = np.cos(truth.yaw), np.sin(truth.yaw)
+        ox, oy, oz = self.laser_offset
+        origin = (truth.x + c * ox - s * oy, truth.y + s * ox + c * oy, oz)
+        return self.laser.scan(origin, truth.yaw)
+
+    def odometry(self) -> PlanarState:
+        """What the robot believes: pose in `odom` (origin = start pose), commanded body velocity."""
+        return self.walker.odometry()
+
+    def ground_truth(self) -> PlanarState:
+        """The true pose in the scenario (world) frame and the true body velocity. Evaluation only."""
+        return self.walker.ground_truth()
+
+    def joint_positions(self) -> np.ndarray:
+        """Joint angles (JOINT_NAMES order) of the current gait frame."""
+        return self.walker.joint_positions()
+
+    def status(self) -> SimStatus:
+        return SimStatus(self.sim_time, self.collisions, self.min_clearance, len(self.collision_monitor.touching))
+
+    def reset(self) -> None:
+        """Back to the start pose with zero odometry, a fresh noise stream from the seed and no collisions.
+
+        Sim time keeps running so that /clock never goes backwards.
+        """
+        self._start_run()
+
+    def draw_path(self, points_xy) -> None:
+        """GUI only: show a path, (x, y) in the world frame."""
+        self.world.draw_path(points_xy)
+
+    def draw_landmarks(self, points_xy) -> None:
+        """GUI only: mark landmark positions, (x, y) in the world frame."""
+        self.world.draw_markers('landmarks', points_xy)
+
+    def close(self) -> None:
+        self.world.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc_info):
+        self.close()
+
+
+class RealTimePacer:
+    """Keeps sim time from running ahead of real_time_factor x wall time (None: as fast as possible)."""
+
+    def __init__(self, real_time_factor: float | None, clock=time.monotonic, sleep=time.sleep):
+        if real_time_factor is not None and not (isfinite(real_time_factor) and real_time_factor > 0.0):
+            raise ValueError(f'real_time_factor must be None or a finite number > 0, got {real_time_factor!r}')
+        self.real_time_factor = real_time_factor
+        self._clock = clock
+        self._sleep = sleep
+        self._origin = None
+
+    def wait(self, sim_time: float) -> None:
+        """Call after each step with the new sim time; sleeps if the simulation is ahead."""
+        now = self._clock()
+        if self._origin is None:
+            self._origin = (now, sim_time)
+        if self.real_time_factor is None:
+            return
+        wall_origin, sim_origin = self._origin
+        ahead = wall_origin + (sim_time - sim_origin) / self.real_time_factor - now
+        if ahead > 0.0:
+            self._sleep(ahead)
+
+
+def bench_sim(runs: int = 5, sim_seconds: float = 20.0, scenario_name: str = 'paper_two_obstacles') -> dict:
+    """Headless speed of the simulator walking with the 10 Hz scan (section `sim` of scripts/bench.py).
+
+    Each run walks the scenario for sim_seconds at 0.1 m/s, re-commanded every
+    0.1 s as a controller would; real_time_factor is the median over runs of
+    sim time / wall time, the per-step and per-scan costs are medians too.
+    """
+    from nao_foql_sim.scenario import load_scenario
+
+    scenario = load_scenario(scenario_name)
+    factors, step_ms, scan_ms = [], [], []
+    for run in range(runs):
+        with Simulation(scenario, SimConfig(seed=run)) as simulation:
+            steps = round(sim_seconds / simulation.dt)
+            started = time.perf_counter()
+            for index in range(steps):
+                if index % simulation.config.steps_per_scan == 0:
+                    simulation.set_command(0.1, 0.0, 0.05)
+                simulation.step()
+            wall = time.perf_counter() - started
+            factors.append(simulation.sim_time / wall)
+            step_ms.append(1e3 * wall / steps)
+            scan_started = time.perf_counter()
+            for _ in range(20):
+                simulation.scan()
+            scan_ms.append(1e3 * (time.perf_counter() - scan_started) / 20)
+    return {
+        'real_time_factor': float(np.median(factors)),
+        'real_time_factor_min': float(np.min(factors)),
+        'step_ms_median': float(np.median(step_ms)),
+        'scan_ms_median': float(np.median(scan_ms)),
+        'control_rate_hz': SimConfig().control_rate_hz,
+        'scan_rate_hz': SimConfig().laser.rate_hz,
+        'runs': runs,
+        'sim_seconds_per_run': sim_seconds,
+    }
