@@ -23,7 +23,7 @@ SECTIONS = {
     'planner': 'nao_foql_planner.benchmark:bench_planner',
     'fastslam': 'nao_fastslam.benchmark:bench_fastslam',
     'fpi': 'nao_fpi_controller.benchmark:bench_fpi',
-    'sim': 'nao_foql_sim.benchmark:bench_sim',
+    'sim': 'nao_foql_sim.simulation:bench_sim',
     'mission': 'mission_bench:bench_mission',
 }
 

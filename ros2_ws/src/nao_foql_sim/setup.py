@@ -23,6 +23,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'nao_sim = nao_foql_sim.sim_node:main',
         ],
     },
 )
