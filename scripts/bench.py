@@ -20,7 +20,7 @@ from venv_bootstrap import ensure_venv
 ensure_venv()
 
 SECTIONS = {
-    'planner': 'nao_foql_planner.benchmark:bench_planner',
+    'planner': 'compare_learners:bench_planner',
     'fastslam': 'nao_fastslam.benchmark:bench_fastslam',
     'fpi': 'nao_fpi_controller.benchmark:bench_fpi',
     'sim': 'nao_foql_sim.simulation:bench_sim',

@@ -22,6 +22,7 @@ setup(
     entry_points={
         'console_scripts': [
             'obstacle_monitor = nao_foql_planner.obstacle_monitor_node:main',
+            'foql_planner = nao_foql_planner.foql_planner_node:main',
         ],
     },
 )

@@ -1,0 +1,39 @@
+"""Statistics of a learner comparison over many seeds (the numbers of the paper's Fig. 9 and section 4)."""
+import numpy as np
+
+from nao_foql_planner.learner import SeedRuns, episodes_to_optimal
+
+
+def quantile_or_none(values: list[float], q: float) -> float | None:
+    """The q-quantile of values (inverted CDF: an observed value), None if it is infinite (a 'never')."""
+    value = float(np.quantile(np.asarray(values, dtype=float), q, method='inverted_cdf'))
+    return None if np.isinf(value) else value
+
+
+def summarise(runs: SeedRuns, optimal_steps: int, checkpoints: tuple[int, ...]) -> dict:
+    """The per-algorithm block of compare_learners' JSON.
+
+    episodes_to_optimal: per seed, the first N after which the greedy path is optimal and stays so (None: never);
+    median and iqr count a never as infinitely late (median None if more than half never);
+    at each checkpoint N: reach_fraction (greedy path reaches the target without entering the danger area),
+    optimal_fraction, path_steps_mean (mean greedy path steps among the seeds that reach; None if none),
+    tentative_steps_mean (mean steps per episode over the first N episodes, Fig. 9b).
+    """
+    episodes = runs.path_steps.shape[1]
+    bad = [n for n in checkpoints if not 1 <= n <= episodes]
+    if bad:
+        raise ValueError(f'checkpoints must lie in [1, {episodes}] (the episodes run), got {bad!r}')
+    first = episodes_to_optimal(runs.path_steps, optimal_steps)
+    late = [np.inf if n is None else n for n in first]
+    block = {'episodes_to_optimal': first, 'median': quantile_or_none(late, 0.5),
+             'iqr': [quantile_or_none(late, 0.25), quantile_or_none(late, 0.75)],
+             'reach_fraction': {}, 'optimal_fraction': {}, 'path_steps_mean': {}, 'tentative_steps_mean': {}}
+    for n in checkpoints:
+        steps = runs.path_steps[:, n - 1]
+        reached = steps >= 0
+        key = str(n)
+        block['reach_fraction'][key] = float(reached.mean())
+        block['optimal_fraction'][key] = float((steps == optimal_steps).mean())
+        block['path_steps_mean'][key] = float(steps[reached].mean()) if reached.any() else None
+        block['tentative_steps_mean'][key] = float(runs.steps_per_episode[:, :n].mean())
+    return block

@@ -1,0 +1,222 @@
+"""Reproduce the paper's simulation (section 4): traditional Q-learning, optimized Q-learning and FOQL on one board.
+
+The robot walks the scenario's straight course from the start towards the goal, 0.01 m per laser scan (NAO at
+0.1 m/s with the 10 Hz laser), until d_ro, the nearest laser return, is within the trigger distance (0.35 m).
+The checkerboard is built there from the obstacle points, and every learner runs --episodes episodes with each
+of --seeds seeds. The referee (breadth-first search) gives the optimum; the learners never see it.
+
+Obstacle points (--points):
+  laser    (default) the returns of a 240 deg, 0.36 deg laser at the trigger pose within --obstacle-range of
+           the robot: what the planner node gets from the obstacle monitor, so the board is the one the robot
+           would use (the far sides of the obstacles are not seen). The laser is taken at base_link.
+  outline  the full outline of every obstacle within --obstacle-range: the true danger area.
+
+Example: python scripts/compare_learners.py --seeds 200 --json out.json --plot docs/img/planner
+
+bench_planner() is the `planner` section of scripts/bench.py.
+"""
+import argparse
+import dataclasses
+import json
+import math
+import re
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from nao_foql_planner.checkerboard import build_board
+from nao_foql_planner.comparison import summarise
+from nao_foql_planner.config import PlannerConfig
+from nao_foql_planner.fis import PAPER_FIS
+from nao_foql_planner.learner import ALGORITHMS, run_seeds
+from nao_foql_planner.planning import plan
+from nao_foql_planner.plots import (plot_fis_surface, plot_memberships, plot_path_steps, plot_paths,
+                                    plot_tentative_steps)
+from nao_foql_planner.referee import optimal_steps
+from nao_foql_sim.scenario import Scenario, load_scenario
+
+LASER_FOV_RAD = math.radians(240.0)
+LASER_BEAMS = 667
+LASER_RANGE_M = (0.02, 5.6)
+WALK_STEP_M = 0.01
+
+
+def laser_points(scenario: Scenario, xy: np.ndarray, heading: float, max_range: float) -> np.ndarray:
+    """Map-frame points (N, 2) a laser at xy facing `heading` returns within max_range (and its own range limits)."""
+    angles = heading + np.linspace(-LASER_FOV_RAD / 2, LASER_FOV_RAD / 2, LASER_BEAMS)
+    ranges = scenario.ray_ranges(xy, angles, min(max_range, LASER_RANGE_M[1]))
+    seen = np.isfinite(ranges) & (ranges >= LASER_RANGE_M[0])
+    return xy + ranges[seen, None] * np.column_stack([np.cos(angles[seen]), np.sin(angles[seen])])
+
+
+def trigger_pose(scenario: Scenario, trigger_distance: float) -> tuple[np.ndarray, float] | None:
+    """The first pose on the straight course (WALK_STEP_M apart) whose nearest laser return is within trigger_distance, and that d_ro."""
+    start, goal = np.array([scenario.start.x, scenario.start.y]), np.array(scenario.goal)
+    length = float(np.hypot(*(goal - start)))
+    heading = math.atan2(goal[1] - start[1], goal[0] - start[0])
+    for step in range(int(length / WALK_STEP_M) + 1):
+        xy = start + step * WALK_STEP_M * np.array([math.cos(heading), math.sin(heading)])
+        returns = laser_points(scenario, xy, heading, trigger_distance)
+        if len(returns):
+            return xy, float(np.linalg.norm(returns - xy, axis=1).min())
+    return None
+
+
+def obstacle_points(scenario: Scenario, xy: np.ndarray, heading: float, kind: str, obstacle_range: float) -> np.ndarray:
+    if kind == 'laser':
+        return laser_points(scenario, xy, heading, obstacle_range)
+    outline = scenario.surface_points(0.01)
+    return outline[np.linalg.norm(outline - xy, axis=1) <= obstacle_range]
+
+
+def avoidance_problem(scenario: Scenario, trigger_distance: float = 0.35, kind: str = 'laser',
+                      obstacle_range: float = 1.5) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | None:
+    """(obstacle points, robot_xy at the trigger, goal_xy, d_ro) of the scenario's first avoidance, None if nothing triggers."""
+    trigger = trigger_pose(scenario, trigger_distance)
+    if trigger is None:
+        return None
+    robot, d_ro = trigger
+    goal = np.array(scenario.goal, dtype=float)
+    heading = math.atan2(goal[1] - robot[1], goal[0] - robot[0])
+    return obstacle_points(scenario, robot, heading, kind, obstacle_range), robot, goal, d_ro
+
+
+def bench_planner(plans: int = 200, seeds: int = 200, episodes: int = 150) -> dict:
+    """Speed on the paper scenario: one full FOQL plan (board, learning to a stable path or 200 episodes,
+    path) as p50/p99 over `plans` plans with seeds 0.., and the wall time of seeds x episodes x 3 algorithms."""
+    points, robot, goal, _ = avoidance_problem(load_scenario('paper_two_obstacles'))
+    times = [plan(points, robot, goal, 'foql', max_episodes=200, seed=seed).planning_time_ms for seed in range(plans)]
+    began = time.perf_counter()
+    board = build_board(points, robot, goal)
+    for name in ALGORITHMS:
+        run_seeds(board, name, range(seeds), episodes)
+    return {'plan_ms_p50': float(np.percentile(times, 50)), 'plan_ms_p99': float(np.percentile(times, 99)),
+            'multi_seed_s': time.perf_counter() - began}
+
+
+def parse_overrides(pairs: list[str]) -> dict:
+    """--set name=value pairs as PlannerConfig keyword arguments, typed like the defaults."""
+    defaults = {f.name: f.default for f in dataclasses.fields(PlannerConfig) if f.name in PlannerConfig.parameter_names()}
+    overrides = {}
+    for pair in pairs:
+        name, _, text = pair.partition('=')
+        if name not in defaults or not text:
+            raise SystemExit(f'--set {pair!r}: expected name=value with name one of {sorted(defaults)}')
+        overrides[name] = type(defaults[name])(text)
+    return overrides
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr."""
+
+    def __init__(self, total: int, width: int = 30):
+        self.total, self.width, self.done, self.began = total, width, 0, time.perf_counter()
+
+    def advance(self, label: str):
+        self.done += 1
+        filled = round(self.width * self.done / self.total)
+        elapsed = time.perf_counter() - self.began
+        sys.stderr.write(f'\r[{"#" * filled}{"." * (self.width - filled)}] {self.done}/{self.total} seeds  {label:12s} {elapsed:6.1f} s')
+        if self.done == self.total:
+            sys.stderr.write('\n')
+        sys.stderr.flush()
+
+
+def format_table(summary: dict, checkpoints: tuple[int, ...]) -> str:
+    header = ['algorithm', 'median N*', 'IQR N*', 'never'] + [f'{title}@{n}' for n in checkpoints
+                                                                for title in ('reach', 'optimal', 'path', 'tentative')]
+    rows = [header]
+    for name, block in summary['algorithms'].items():
+        never = sum(value is None for value in block['episodes_to_optimal'])
+        row = [name, _cell(block['median']), '-'.join(_cell(v) for v in block['iqr']), f'{never}/{summary["seeds"]}']
+        for n in checkpoints:
+            key = str(n)
+            row += [f'{block["reach_fraction"][key]:.2f}', f'{block["optimal_fraction"][key]:.2f}',
+                    _cell(block['path_steps_mean'][key], '.1f'), f'{block["tentative_steps_mean"][key]:.1f}']
+        rows.append(row)
+    widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
+    return '\n'.join('  '.join(cell.rjust(width) for cell, width in zip(row, widths)) for row in rows)
+
+
+def _cell(value, spec: str = '.0f') -> str:
+    return 'never' if value is None else format(value, spec)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--scenario', default='paper_two_obstacles', help='shipped scenario name or YAML path')
+    parser.add_argument('--seeds', type=int, default=200, help='number of seeds (0 .. seeds-1)')
+    parser.add_argument('--episodes', type=int, default=150)
+    parser.add_argument('--algorithms', default=','.join(ALGORITHMS), help='comma-separated subset of ' + ','.join(ALGORITHMS))
+    parser.add_argument('--checkpoints', default='65,95', help='episode counts N to report (the paper: 65 and 95)')
+    parser.add_argument('--points', choices=('laser', 'outline'), default='laser')
+    parser.add_argument('--trigger-distance', type=float, default=0.35, help='d_ro that starts the avoidance [m]')
+    parser.add_argument('--obstacle-range', type=float, default=1.5, help='obstacle points within this distance of the robot [m]')
+    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE', help='PlannerConfig override, e.g. collision=bounce')
+    parser.add_argument('--json', type=Path, help='write the results here')
+    parser.add_argument('--plot', type=Path, help='write the figures (PNG) into this directory')
+    args = parser.parse_args(argv)
+
+    algorithms = [name.strip() for name in args.algorithms.split(',') if name.strip()]
+    unknown = [name for name in algorithms if name not in ALGORITHMS]
+    checkpoints = tuple(int(n) for n in args.checkpoints.split(','))
+    if unknown or not algorithms:
+        parser.error(f'--algorithms: unknown {unknown}, expected a subset of {list(ALGORITHMS)}')
+    if args.seeds < 1 or args.episodes < 1 or any(not 1 <= n <= args.episodes for n in checkpoints):
+        parser.error('--seeds and --episodes must be >= 1 and every checkpoint within 1..episodes')
+    config = PlannerConfig(**parse_overrides(args.set))
+    scenario = load_scenario(args.scenario)
+    problem = avoidance_problem(scenario, args.trigger_distance, args.points, args.obstacle_range)
+    if problem is None:
+        print(f'{scenario.name}: d_ro never falls to {args.trigger_distance} m on the course: nothing to avoid', file=sys.stderr)
+        return 1
+    points, robot, goal, d_ro = problem
+    board = build_board(points, robot, goal, config)
+    optimum = optimal_steps(board)
+    print(f'{scenario.name}: avoidance triggered at ({robot[0]:.2f}, {robot[1]:.2f}) with d_ro = {d_ro:.3f} m; '
+          f'{len(points)} obstacle points ({args.points}); board {board.size_m[0]:.1f} m x {board.size_m[1]:.1f} m, '
+          f'{board.n_states} states, {int(board.danger.sum())} in the danger area; target at '
+          f'({board.state_xy([board.target])[0][0]:.2f}, {board.state_xy([board.target])[0][1]:.2f}); '
+          f'optimal path {optimum} steps', file=sys.stderr)
+    for warning in board.warnings:
+        print(f'warning: {warning}', file=sys.stderr)
+    if optimum is None:
+        print('the target cannot be reached safely on this board: no comparison', file=sys.stderr)
+        return 1
+
+    bar = ProgressBar(len(algorithms) * args.seeds)
+    runs = {}
+    for name in algorithms:
+        runs[name] = run_seeds(board, name, range(args.seeds), args.episodes, keep_paths_at=checkpoints,
+                               progress=lambda _done, name=name: bar.advance(name))
+    summary = {
+        'scenario': scenario.name, 'optimal_steps': optimum, 'seeds': args.seeds, 'episodes': args.episodes,
+        'algorithms': {name: summarise(run, optimum, checkpoints) for name, run in runs.items()},
+        'points': args.points, 'trigger_xy': robot.round(4).tolist(), 'd_ro': round(d_ro, 4),
+        'board': {'size_m': [round(v, 3) for v in board.size_m], 'states': board.n_states,
+                  'danger_states': int(board.danger.sum()),
+                  'start_xy': board.state_xy([board.start])[0].round(4).tolist(),
+                  'target_xy': board.state_xy([board.target])[0].round(4).tolist()},
+        'config': {name: getattr(config, name) for name in PlannerConfig.parameter_names()},
+    }
+    print(format_table(summary, checkpoints))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        text = json.dumps(summary, indent=1)
+        args.json.write_text(re.sub(r'\[\s+([^\[\]{}]*?)\s+\]', lambda m: '[' + ' '.join(m.group(1).split()) + ']', text))
+    if args.plot:
+        plot_memberships(PAPER_FIS, args.plot / 'fig4_memberships.png')
+        plot_fis_surface(PAPER_FIS, args.plot / 'fig5_fis_surface.png')
+        for n in checkpoints:
+            plot_paths(board, {name: run.paths_at[n][0] for name, run in runs.items()},
+                       f'{scenario.name}: greedy paths after N = {n} episodes (seed {runs[algorithms[0]].seeds[0]})',
+                       args.plot / f'paths_N{n}.png')
+        plot_path_steps(runs, optimum, args.plot / 'fig9a_path_steps.png')
+        plot_tentative_steps(runs, args.plot / 'fig9b_tentative_steps.png')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
