@@ -16,7 +16,13 @@ foql_planner:
     k: 2.0                      # Eq. 5
     danger_q: -10.0             # Eq. 7
     fis_danger_reading: state   # state | move (what Eq. 7's danger initialisation applies to)
-    collision: terminate        # terminate | bounce
+    # Deployment reading of the episode rules (the library's defaults are the paper's reading,
+    # used by scripts/compare_learners.py). With 'terminate' (a collision ends the episode),
+    # traditional and optimized Q-learning never learn a safe path on the paper's board
+    # (docs/planner.md: 0/200 seeds), so the robot would be held for ever. With 'bounce'
+    # (-100, the robot stays, the episode goes on) and a 1000-step cap, all three learners
+    # found a safe path for 20/20 seeds (median 22, 59, 38 episodes: traditional, optimized, foql).
+    collision: bounce           # terminate | bounce
     off_board: mask             # mask | danger
-    max_steps_per_episode: 200
+    max_steps_per_episode: 1000
     stable_episodes: 5
