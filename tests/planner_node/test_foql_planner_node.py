@@ -83,8 +83,8 @@ def test_alert_gives_a_safe_latched_path_and_stats(ros_graph, algorithm):
 def test_unreachable_target_is_reported_and_the_robot_held(ros_graph):
     alerts, _goal = setup_planner(ros_graph)
     stats = ros_graph.subscribe('/foql/stats', LearningStats)
-    wall = np.column_stack([np.full(61, 0.6), np.linspace(-3.0, 3.0, 61)])
-    alerts.publish(alert_message(wall))
+    cage = pole_outline(0.2, 0.0, radius=0.5, count=64)  # the robot is safe inside, the target outside
+    alerts.publish(alert_message(cage))
     ros_graph.spin_until(lambda: stats, 60.0, '/foql/stats')
     assert not stats[0].success
     assert 'no safe path' in stats[0].message

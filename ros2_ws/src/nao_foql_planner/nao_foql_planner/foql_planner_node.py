@@ -66,6 +66,7 @@ class FoqlPlannerNode(Node):
         self.goal = None
         self.landmarks = np.empty((0, 2))
         self.plans = 0
+        self.pending_alert = None
         self.path_publisher = self.create_publisher(Path, '/foql/path', LATCHED)
         self.stats_publisher = self.create_publisher(LearningStats, '/foql/stats', 10)
         self.create_subscription(ObstacleAlert, '/foql/alert', self.on_alert, 10)
@@ -80,6 +81,9 @@ class FoqlPlannerNode(Node):
 
     def on_goal(self, msg):
         self.goal = np.array([msg.pose.position.x, msg.pose.position.y])
+        if self.pending_alert is not None:
+            alert, self.pending_alert = self.pending_alert, None
+            self.on_alert(alert)
 
     def on_landmarks(self, msg):
         self.landmarks = np.array([[lm.position.x, lm.position.y] for lm in msg.landmarks]).reshape(-1, 2)
@@ -113,7 +117,8 @@ class FoqlPlannerNode(Node):
         if not msg.triggered:
             return
         if self.goal is None:
-            self.get_logger().error('obstacle alert but no goal on /goal_pose: cannot plan')
+            self.get_logger().warn('obstacle alert before any goal on /goal_pose: planning when one arrives')
+            self.pending_alert = msg
             return
         alert_robot = np.array([msg.robot_pose.position.x, msg.robot_pose.position.y])
         robot = self.pose if self.pose is not None else alert_robot
