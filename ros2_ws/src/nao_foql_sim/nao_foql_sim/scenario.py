@@ -35,7 +35,7 @@ ROBOT_FOOTPRINT_RADIUS_M = 0.15
 """Half of NAO's shoulder width (~0.3 m): no obstacle may come closer than this to the start or the goal."""
 
 DEFAULT_POLE_HEIGHT_M = 1.0
-"""Landmark poles stand above the head laser (~0.5 m) unless a file says otherwise."""
+"""Landmark poles stand above the head laser plane (0.58 m, urdf/nao.urdf) unless a file says otherwise."""
 
 DEFAULT_MOTION_NOISE_Q = 0.02
 """The paper's q of the motion model (Eq. 1), per 0.1 m of travel (see motion_model.py)."""

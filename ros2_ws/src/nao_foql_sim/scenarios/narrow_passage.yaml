@@ -8,9 +8,9 @@ description: >
 start: {x: 0.0, y: 0.0, yaw: 0.0}
 goal: {x: 2.5, y: 0.0}
 obstacles:
-  - {shape: cylinder, x: 0.815, y: 0.0, radius: 0.1, height: 0.6, landmark: true}
-  - {shape: box, x: 0.815, y: 1.0, size: [0.28, 0.28, 0.6], landmark: true}
-  - {shape: box, x: 0.815, y: -0.55, size: [0.28, 0.3, 0.6], landmark: true}
+  - {shape: cylinder, x: 0.815, y: 0.0, radius: 0.1, height: 0.8, landmark: true}
+  - {shape: box, x: 0.815, y: 1.0, size: [0.28, 0.28, 0.8], landmark: true}
+  - {shape: box, x: 0.815, y: -0.55, size: [0.28, 0.3, 0.8], landmark: true}
 landmarks:
   - {x: 2.2, y: -1.2, radius: 0.04}
 motion_noise_q: 0.02

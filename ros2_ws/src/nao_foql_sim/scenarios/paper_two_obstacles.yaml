@@ -11,8 +11,8 @@ description: >
 start: {x: 0.0, y: 0.0, yaw: 0.0}
 goal: {x: 2.0, y: 0.0}
 obstacles:
-  - {shape: cylinder, x: 0.595, y: -0.01, radius: 0.05, height: 0.6, landmark: true}
-  - {shape: box, x: 1.17, y: -0.29, size: [0.10, 0.18, 0.6], yaw: 0.0, landmark: true}
+  - {shape: cylinder, x: 0.595, y: -0.01, radius: 0.05, height: 0.8, landmark: true}
+  - {shape: box, x: 1.17, y: -0.29, size: [0.10, 0.18, 0.8], yaw: 0.0, landmark: true}
 landmarks:
   - {x: 1.6, y: 1.0, radius: 0.04, height: 1.0}
 motion_noise_q: 0.02
