@@ -21,6 +21,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'fastslam = nao_fastslam.fastslam_node:main',
         ],
     },
 )
