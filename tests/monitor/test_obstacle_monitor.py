@@ -104,3 +104,20 @@ def test_bad_configuration_names_the_field(field, value):
 def test_non_finite_pose_is_rejected():
     with pytest.raises(ValueError, match='pose'):
         ObstacleMonitor().update(np.zeros((0, 2)), (math.nan, 0.0, 0.0))
+
+
+def test_after_avoiding_a_known_obstacle_triggers_only_inside_the_safe_distance():
+    monitor = ObstacleMonitor()
+    monitor.update(points(scan_of_pole(0.39, 0.0)), (0.0, 0.0, 0.0))
+    monitor.finish_avoiding()
+    assert monitor.update(points(scan_of_pole(0.39, 0.0)), (0.0, 0.0, 0.0)) is None  # 0.34 m, known
+    assert monitor.update(points(scan_of_pole(0.32, 0.0)), (0.07, 0.0, 0.0)) is not None  # 0.27 m: danger
+
+
+def test_ahead_means_toward_the_goal_when_it_is_known():
+    # Facing -y (as at the end of a path stepping back to the course), the pole is straight ahead of the
+    # heading but behind the robot on the way to a goal at +x.
+    pole = points(scan_of_pole(0.38, 0.0))
+    pose = (1.5, 0.0, -math.pi / 2)
+    assert ObstacleMonitor().update(pole, pose) is not None
+    assert ObstacleMonitor().update(pole, pose, goal_xy=(2.5, 0.5)) is None

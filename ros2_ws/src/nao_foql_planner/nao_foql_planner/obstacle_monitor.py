@@ -3,13 +3,17 @@
 d_ro is the smallest distance from the robot's centre (base_link) to a laser
 return. A single noisy beam must not start a plan, so a trigger needs at least
 `min_beams` returns inside the trigger distance (as Nav2's Collision Monitor
-counts points in a polygon). Only returns ahead of the robot count: an obstacle
-already passed, seen sideways by the 240 degree laser, needs no avoidance.
+counts points in a polygon). Only returns ahead count, "ahead" meaning toward
+the goal when it is known (else along the heading): an obstacle already passed,
+seen sideways by the 240 degree laser, needs no avoidance.
 
-Hysteresis: once an alert is raised, the same obstacle cannot raise another
-while the avoidance path is followed (walking along an obstacle's edge keeps
-d_ro near the safe distance by design). Only a return that is far from every
-point already reported and closer than the safe distance re-triggers.
+Hysteresis: once an alert is raised, its obstacle points are known. While the
+avoidance path is followed (walking along an obstacle's edge keeps d_ro near
+the safe distance by design) only a new return, far from every known point,
+closer than the safe distance re-triggers. After the path, a new obstacle
+triggers at the trigger distance again, a known one only inside the safe
+distance (the robot drifted into danger), so the robot rejoining its course
+next to the obstacle it just avoided does not start another plan.
 """
 import math
 from dataclasses import dataclass
@@ -92,22 +96,23 @@ class ObstacleMonitor:
         """The avoidance path is done: obstacles ahead may trigger again."""
         self.avoiding = False
 
-    def update(self, points_base, pose):
+    def update(self, points_base, pose, goal_xy=None):
         """Return an Alert if this scan (points in base_link, robot pose in map) must trigger, else None."""
         config = self.config
         points_base = np.asarray(points_base, dtype=float).reshape(-1, 2)
         if not np.all(np.isfinite(pose)):
             raise ValueError(f'pose must be finite, got {pose!r}')
         distances = np.hypot(points_base[:, 0], points_base[:, 1])
-        ahead = np.abs(np.arctan2(points_base[:, 1], points_base[:, 0])) <= config.sector_half_angle
         points_map = base_to_map(points_base, pose)
-        close = ahead & (distances <= config.trigger_distance)
+        reference = pose[2] if goal_xy is None else math.atan2(goal_xy[1] - pose[1], goal_xy[0] - pose[0])
+        bearings = np.arctan2(points_map[:, 1] - pose[1], points_map[:, 0] - pose[0]) - reference
+        ahead = np.abs(np.arctan2(np.sin(bearings), np.cos(bearings))) <= config.sector_half_angle
+        known = self._known(points_map)
         if self.avoiding:
-            close &= distances <= config.safe_distance
-            if self._reported.size and close.any():
-                offsets = points_map[close][:, None, :] - self._reported[None, :, :]
-                gaps = np.linalg.norm(offsets, axis=2).min(axis=1)
-                close[np.flatnonzero(close)] = gaps > config.same_obstacle_radius
+            threshold = np.where(known, -np.inf, config.safe_distance)
+        else:
+            threshold = np.where(known, config.safe_distance, config.trigger_distance)
+        close = ahead & (distances <= threshold)
         if np.count_nonzero(close) < config.min_beams:
             return None
         nearby = points_map[distances <= config.perception_radius]
@@ -115,6 +120,13 @@ class ObstacleMonitor:
         self.avoiding = True
         return Alert(d_ro=float(distances[ahead].min()), beams_in_range=int(np.count_nonzero(close)),
                      obstacle_points=nearby)
+
+    def _known(self, points_map):
+        """Which points lie within same_obstacle_radius of a point already reported."""
+        if not self._reported.size or not len(points_map):
+            return np.zeros(len(points_map), dtype=bool)
+        offsets = points_map[:, None, :] - self._reported[None, :, :]
+        return np.linalg.norm(offsets, axis=2).min(axis=1) <= self.config.same_obstacle_radius
 
     def d_ro(self, points_base):
         """Minimum distance from the robot's centre to any return (all directions) [m]; inf if none."""

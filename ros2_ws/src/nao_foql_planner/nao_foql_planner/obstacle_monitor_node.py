@@ -3,7 +3,7 @@ import math
 import sys
 
 import rclpy
-from geometry_msgs.msg import Point, PoseWithCovarianceStamped
+from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
 from nao_foql_msgs.msg import ObstacleAlert
 from nav_msgs.msg import Path
 from rclpy.duration import Duration
@@ -36,10 +36,12 @@ class ObstacleMonitorNode(Node):
         self.pose = None
         self.pose_stamp = None
         self.path_end = None
+        self.goal = None
         self.publisher = self.create_publisher(ObstacleAlert, '/foql/alert', 10)
         self.create_subscription(LaserScan, '/scan', self.on_scan, qos_profile_sensor_data)
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
         self.create_subscription(Path, '/foql/path', self.on_path, LATCHED)
+        self.create_subscription(PoseStamped, '/goal_pose', self.on_goal, LATCHED)
 
     def on_pose(self, msg):
         pose = msg.pose.pose
@@ -49,6 +51,9 @@ class ObstacleMonitorNode(Node):
             self.monitor.finish_avoiding()
             self.path_end = None
             self.get_logger().info('avoidance path finished: obstacles ahead may trigger again')
+
+    def on_goal(self, msg):
+        self.goal = (msg.pose.position.x, msg.pose.position.y)
 
     def on_path(self, msg):
         if msg.poses:
@@ -68,7 +73,7 @@ class ObstacleMonitorNode(Node):
             return
         points = scan_points_in_base(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min,
                                      msg.range_max, self.monitor.config)
-        alert = self.monitor.update(points, self.pose)
+        alert = self.monitor.update(points, self.pose, self.goal)
         if alert is None:
             return
         out = ObstacleAlert()
