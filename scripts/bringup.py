@@ -28,6 +28,7 @@ ensure_venv()
 import rclpy  # noqa: E402  (after the venv switch)
 from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
 from mission_monitor import MissionMonitor  # noqa: E402
 from nao_foql_sim.scenario import ScenarioError, load_scenario  # noqa: E402
@@ -230,22 +231,23 @@ class Bringup:
     def dead_node(self):
         return next((process for process in self.processes if not process.running()), None)
 
-    def stop_robot(self, node):
+    def stop_robot(self, stop_publisher):
         """Stop the controller first, then command zero velocity so the robot stands still."""
         controller = next((p for p in self.processes if p.spec.name == 'fpi_controller' and p.running()), None)
         if controller:
             controller.stop()
-        publisher = node.create_publisher(Twist, '/cmd_vel', 10)
         for _ in range(3):
-            publisher.publish(Twist())
+            stop_publisher.publish(Twist())
 
     def run(self):
         signal.signal(signal.SIGINT, self._request_stop)
         signal.signal(signal.SIGTERM, self._request_stop)
-        rclpy.init(domain_id=self.domain_id)
+        # bringup handles SIGINT/SIGTERM itself (stop the robot, then the nodes, then write the report).
+        rclpy.init(domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node('bringup', parameter_overrides=[
             rclpy.parameter.Parameter('use_sim_time', value=self.args.robot == 'sim')])
         monitor = MissionMonitor(node, self.scenario)
+        stop_publisher = node.create_publisher(Twist, '/cmd_vel', 10)
         recorder = None
         if self.args.record:
             from mcap_recorder import McapRecorder
@@ -260,7 +262,7 @@ class Bringup:
             exit_code, reason = 1, str(error)
         finally:
             if exit_code != 0 or self.stop_requested:
-                self.stop_robot(node)
+                self.stop_robot(stop_publisher)
             self.stop_all()
             if recorder:
                 recorder.close()

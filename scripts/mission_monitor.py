@@ -7,6 +7,7 @@ Fig. 17: desired, true and FastSLAM paths, landmarks with covariance ellipses,
 obstacles with their danger areas, and where the monitor triggered).
 """
 import math
+import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
@@ -42,10 +43,12 @@ class MissionMonitor:
         self.status = None
         self.goal_reached = False
         self.last_error = None
+        self.alert_to_path_ms = []   # wall time from receiving an alert to receiving the path it caused
+        self._alert_received = None
         node.create_subscription(Odometry, '/sim/ground_truth', self._on_truth, 10)
         node.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self._on_slam, 10)
         node.create_subscription(Path, '/foql/path', self._on_path, LATCHED)
-        node.create_subscription(ObstacleAlert, '/foql/alert', self._on_alert, 10)
+        node.create_subscription(ObstacleAlert, '/foql/alert', self._on_alert, LATCHED)
         node.create_subscription(LearningStats, '/foql/stats', self._on_stats, 10)
         node.create_subscription(TrackingError, '/fpi/error', self._on_error, 10)
         node.create_subscription(LandmarkArray, '/slam/landmarks', self._on_landmarks, 10)
@@ -80,11 +83,15 @@ class MissionMonitor:
         self.slam_path.append((stamp_s(msg.header), pose.position.x, pose.position.y, yaw_of(pose.orientation)))
 
     def _on_path(self, msg):
+        if self._alert_received is not None:
+            self.alert_to_path_ms.append((time.monotonic() - self._alert_received) * 1e3)
+            self._alert_received = None
         if msg.poses:
             self.desired_paths.append(np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses]))
 
     def _on_alert(self, msg):
         if msg.triggered:
+            self._alert_received = time.monotonic()
             self.alerts.append({'stamp': stamp_s(msg.header), 'd_ro': msg.d_ro,
                                 'x': msg.robot_pose.position.x, 'y': msg.robot_pose.position.y})
 
@@ -165,6 +172,7 @@ class MissionMonitor:
             'alerts': self.alerts,
             'plans': self.plans,
             'foql_path_published': bool(self.desired_paths),
+            'alert_to_path_ms': self.alert_to_path_ms,
         }
 
     def render_report(self, path):

@@ -56,6 +56,7 @@ class NodeProcess:
     def __init__(self, name, argv, env, log_path):
         self.name = name
         self.log_path = log_path
+        self.may_exit = False  # set for processes that end by themselves (spin_until then ignores their exit)
         self._log = open(log_path, 'wb')
         self.popen = subprocess.Popen(
             argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
@@ -142,11 +143,20 @@ class RosGraph:
             if remaining <= 0:
                 raise TimeoutError(f'timed out after {timeout:.1f} s waiting for {what}\n{self.describe_processes()}')
             for process in self.processes:
-                if not process.running():
+                if not process.running() and not process.may_exit:
                     raise RuntimeError(
                         f'{process.name} exited with code {process.popen.returncode} while waiting for {what}\n'
                         f'{process.log_tail()}')
             self.executor.spin_once(timeout_sec=min(0.05, remaining))
+
+    def wait_for_exit(self, process, timeout):
+        """Spin until process exits; return its exit code (TimeoutError with its log if it does not)."""
+        deadline = time.monotonic() + timeout
+        while process.running():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'{process.name} still running after {timeout:.0f} s\n{process.log_tail(60)}')
+            self.executor.spin_once(timeout_sec=0.05)
+        return process.popen.returncode
 
     def wait_for_publisher(self, topic, timeout=20.0):
         self.spin_until(lambda: self.node.count_publishers(topic) > 0, timeout, f'a publisher on {topic}')

@@ -47,7 +47,7 @@ def setup_planner(graph, *params):
     goal.pose.position.x = 2.0
     goal.pose.orientation.w = 1.0
     goal_publisher.publish(goal)
-    alerts = graph.node.create_publisher(ObstacleAlert, '/foql/alert', 10)
+    alerts = graph.node.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
     graph.spin_until(lambda: alerts.get_subscription_count() > 0, 30.0, 'the planner on /foql/alert')
     graph.spin_until(lambda: goal_publisher.get_subscription_count() > 0, 30.0, 'the planner on /goal_pose')
     return alerts, goal_publisher

@@ -3,10 +3,14 @@
 Odometry is integrated lazily: each scan first predicts with the odometry
 increment since the previous scan (Eq. 1; the filter scales the noise by the
 travel, so one prediction per scan equals many small ones), then corrects with
-the pole-like landmarks extracted from the scan. The map frame's origin is the
+the pole-like landmarks extracted from the scan. The odometry pose used is the
+one stamped at (or just before) the scan, from a short history, so a node that
+falls behind the scans (a loaded machine, a fast simulation) still pairs each
+scan with where the robot was when it was taken. The map frame's origin is the
 pose at start. Time going backwards (a simulator reset) resets the filter; an
 odometry stream that stops is reported and the scan is used without predicting.
 """
+import collections
 import math
 import sys
 
@@ -33,6 +37,7 @@ FILTER_PARAMETERS = ('particles', 'q', 'range_std', 'bearing_std', 'association_
                      'visibility_margin_m', 'visibility_margin_rad', 'seed')
 EXTRACTOR_PARAMETERS = ('jump_threshold_m', 'min_beams', 'min_width_m', 'max_width_m', 'range_std', 'bearing_std')
 ELLIPSE_SIGMA = 3.0
+ODOM_HISTORY = 200  # /odom messages kept: 4 s at the simulator's 50 Hz
 
 
 def set_pose(pose, x, y, yaw):
@@ -62,8 +67,8 @@ class FastSlamNode(Node):
         if not (isinstance(timeout, (int, float)) and timeout > 0.0):
             raise ValueError(f'odom_timeout must be a number > 0 s, got {timeout!r}')
         self.odom_timeout = Duration(seconds=timeout)
-        self.odom_pose = None        # latest /odom pose (x, y, yaw)
-        self.odom_stamp = None
+        self.odom_history = collections.deque(maxlen=ODOM_HISTORY)  # (stamp, pose) of recent /odom
+        self.odom_pose = None        # the /odom pose paired with the latest scan (x, y, yaw)
         self.predicted_odom = None   # the /odom pose the filter has been predicted up to
         self.last_scan_stamp = None
         self.pose_publisher = self.create_publisher(PoseWithCovarianceStamped, '/slam/pose', 10)
@@ -80,11 +85,12 @@ class FastSlamNode(Node):
         self.filter.reset()
         self.predicted_odom = None
         self.odom_pose = None
+        self.odom_history.clear()
         self.last_scan_stamp = None
 
     def on_odom(self, msg):
         stamp = Time.from_msg(msg.header.stamp)
-        if self.odom_stamp is not None and stamp < self.odom_stamp:
+        if self.odom_history and stamp < self.odom_history[-1][0]:
             self.reset_filter('/odom time went backwards')
         pose = msg.pose.pose
         odom_pose = np.array([pose.position.x, pose.position.y,
@@ -94,23 +100,31 @@ class FastSlamNode(Node):
             self.get_logger().warn(f'/odom with a non-finite pose {odom_pose.tolist()} skipped',
                                    throttle_duration_sec=5.0)
             return
-        self.odom_pose, self.odom_stamp = odom_pose, stamp
-        if self.predicted_odom is None:
-            self.predicted_odom = odom_pose
+        self.odom_history.append((stamp, odom_pose))
+
+    def odom_at(self, stamp):
+        """(stamp, pose) of the latest /odom not after stamp (else the oldest kept), or None."""
+        if not self.odom_history:
+            return None
+        earlier = [entry for entry in self.odom_history if entry[0] <= stamp]
+        return earlier[-1] if earlier else self.odom_history[0]
 
     def on_scan(self, msg):
         stamp = Time.from_msg(msg.header.stamp)
         if self.last_scan_stamp is not None and stamp < self.last_scan_stamp:
             self.reset_filter('/scan time went backwards')
         self.last_scan_stamp = stamp
-        if self.odom_pose is None:
+        paired = self.odom_at(stamp)
+        if paired is None:
             self.get_logger().warn('no /odom yet: scan used without prediction', throttle_duration_sec=5.0)
-        elif stamp - self.odom_stamp > self.odom_timeout:
+        elif stamp - paired[0] > self.odom_timeout:
             self.get_logger().warn(
-                f'/odom is stale ({(stamp - self.odom_stamp).nanoseconds * 1e-9:.2f} s older than the scan): '
+                f'/odom is stale ({(stamp - paired[0]).nanoseconds * 1e-9:.2f} s older than the scan): '
                 f'no prediction', throttle_duration_sec=5.0)
         else:
-            self.filter.predict_from_odom(self.predicted_odom, self.odom_pose)
+            self.odom_pose = paired[1]
+            if self.predicted_odom is not None:
+                self.filter.predict_from_odom(self.predicted_odom, self.odom_pose)
             self.predicted_odom = self.odom_pose
         try:
             observations = extract_landmarks(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min,

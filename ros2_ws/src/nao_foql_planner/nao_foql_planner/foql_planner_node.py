@@ -67,9 +67,10 @@ class FoqlPlannerNode(Node):
         self.landmarks = np.empty((0, 2))
         self.plans = 0
         self.pending_alert = None
+        self.answered = None  # stamp of the last alert planned for
         self.path_publisher = self.create_publisher(Path, '/foql/path', LATCHED)
         self.stats_publisher = self.create_publisher(LearningStats, '/foql/stats', 10)
-        self.create_subscription(ObstacleAlert, '/foql/alert', self.on_alert, 10)
+        self.create_subscription(ObstacleAlert, '/foql/alert', self.on_alert, LATCHED)
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
         self.create_subscription(LandmarkArray, '/slam/landmarks', self.on_landmarks, 10)
         self.create_subscription(PoseStamped, '/goal_pose', self.on_goal, LATCHED)
@@ -114,8 +115,9 @@ class FoqlPlannerNode(Node):
         return result, stats
 
     def on_alert(self, msg):
-        if not msg.triggered:
-            return
+        stamp = rclpy.time.Time.from_msg(msg.header.stamp)
+        if not msg.triggered or (self.answered is not None and stamp <= self.answered):
+            return  # the latched alert that the current path already answers
         if self.goal is None:
             self.get_logger().warn('obstacle alert before any goal on /goal_pose: planning when one arrives')
             self.pending_alert = msg
@@ -130,6 +132,7 @@ class FoqlPlannerNode(Node):
             self.path_publisher.publish(path_message(np.empty((0, 2)), msg.header.stamp))
             return
         self.plans += 1
+        self.answered = stamp
         self.stats_publisher.publish(stats)
         if not result.success:
             self.get_logger().error(f'no safe path ({result.message}): holding the robot')

@@ -37,7 +37,10 @@ class ObstacleMonitorNode(Node):
         self.pose_stamp = None
         self.path_end = None
         self.goal = None
-        self.publisher = self.create_publisher(ObstacleAlert, '/foql/alert', 10)
+        # Latched: an alert is a one-off event, and a planner or controller that joins late (or
+        # whose discovery finished after it was raised) must still see it. Its stamp tells them
+        # whether the current path already answers it.
+        self.publisher = self.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
         self.create_subscription(LaserScan, '/scan', self.on_scan, qos_profile_sensor_data)
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
         self.create_subscription(Path, '/foql/path', self.on_path, LATCHED)

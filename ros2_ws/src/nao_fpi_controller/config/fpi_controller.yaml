@@ -5,7 +5,8 @@ fpi_controller:
     walking_speed_mps: 0.1     # speed of the desired pose along the path (clamped to max_forward_mps)
     goal_tolerance_m: 0.05
     memory_s: 30.0             # Grunwald-Letnikov short memory (docs/fpi.md: accuracy vs length)
-    max_lead_m: 0.25           # the desired pose waits when the robot is this far behind
+    max_lead_m: 0.15           # the desired pose waits when the robot is this far behind [m]
+    max_heading_lag_rad: 0.35  # ... or when the robot's heading lags the desired one by more than this
     pose_timeout: 0.5          # /slam/pose older than this -> zero velocity
     # G(s) = kp + ki / s^alpha per robot-frame axis; each must lie in (0, 2).
     kp_longitudinal: 0.9

@@ -3,7 +3,9 @@
 The desired trajectory is the avoidance path followed by the straight line from
 its end to the goal, so `goal_reached` always means the mission goal. Without
 an avoidance path the robot tracks the straight line from where it is to the
-goal (paper Fig. 15). An empty path is the planner's "hold" (a failed plan):
+goal (paper Fig. 15). After an obstacle alert the robot stands until the
+plan arrives, so it does not walk on toward the obstacle while the planner
+learns. An empty path is the planner's "hold" (a failed plan):
 the robot stands still until a new path or goal arrives. If /slam/pose is older
 than `pose_timeout`, the command is zero and the node says why.
 """
@@ -13,7 +15,7 @@ import sys
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
-from nao_foql_msgs.msg import TrackingError
+from nao_foql_msgs.msg import ObstacleAlert, TrackingError
 from nav_msgs.msg import Path
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
@@ -55,6 +57,7 @@ class FpiControllerNode(Node):
             goal_tolerance_m=self.declare_parameter('goal_tolerance_m', defaults.goal_tolerance_m).value,
             memory_s=self.declare_parameter('memory_s', defaults.memory_s).value,
             max_lead_m=self.declare_parameter('max_lead_m', defaults.max_lead_m).value,
+            max_heading_lag_rad=self.declare_parameter('max_heading_lag_rad', defaults.max_heading_lag_rad).value,
             gains=tuple(gains), limits=limits)
         timeout = self.declare_parameter('pose_timeout', 0.5).value
         if not (isinstance(timeout, (int, float)) and timeout > 0.0):
@@ -66,11 +69,14 @@ class FpiControllerNode(Node):
         self.goal = None
         self.avoidance_path = None
         self.holding = None  # reason the robot holds still, or None
+        self.awaiting_plan = False  # an obstacle alert was raised and its path has not arrived yet
+        self.path_stamp = None  # stamp of the last path (the planner stamps it with its alert's stamp)
         self.cmd_publisher = self.create_publisher(Twist, '/cmd_vel', 10)
         self.error_publisher = self.create_publisher(TrackingError, '/fpi/error', 10)
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
         self.create_subscription(Path, '/foql/path', self.on_path, LATCHED)
         self.create_subscription(PoseStamped, '/goal_pose', self.on_goal, LATCHED)
+        self.create_subscription(ObstacleAlert, '/foql/alert', self.on_alert, LATCHED)
         self.create_timer(1.0 / self.config.rate_hz, self.on_timer)
 
     def now_s(self):
@@ -97,7 +103,15 @@ class FpiControllerNode(Node):
         self.get_logger().info(f'new goal ({self.goal[0]:.2f}, {self.goal[1]:.2f})')
         self.restart_trajectory()
 
+    def on_alert(self, msg):
+        stamp = rclpy.time.Time.from_msg(msg.header.stamp)
+        if msg.triggered and (self.path_stamp is None or stamp > self.path_stamp):
+            self.awaiting_plan = True
+            self.get_logger().info(f'obstacle alert (d_ro={msg.d_ro:.2f} m): standing until the plan arrives')
+
     def on_path(self, msg):
+        self.awaiting_plan = False
+        self.path_stamp = rclpy.time.Time.from_msg(msg.header.stamp)
         if msg.header.frame_id not in ('', 'map'):
             self.hold(f'/foql/path must be in frame "map", got "{msg.header.frame_id}"')
             return
@@ -145,7 +159,7 @@ class FpiControllerNode(Node):
                                    throttle_duration_sec=2.0)
             self.cmd_publisher.publish(stop)
             return
-        if not self.tracker.has_path:
+        if not self.tracker.has_path or self.awaiting_plan:
             self.cmd_publisher.publish(stop)
             return
         try:

@@ -8,8 +8,10 @@ and the robot is within the goal tolerance, the goal is reached (latched until
 the next path) and the command is zero.
 
 If the robot falls more than `max_lead_m` behind x_D (blocked, or slower than
-commanded), x_D waits for it instead of running ahead: a far-away reference
-would make the robot cut across the avoidance path's corners.
+commanded), or its heading lags x_D's by more than `max_heading_lag_rad` (a
+90 degree corner of a checkerboard path takes the NAO about 3 s to turn), x_D
+waits for it with zero feed-forward: a reference running ahead would make the
+robot cut across the avoidance path's corners, into the danger area.
 """
 from dataclasses import dataclass
 from typing import Sequence
@@ -23,7 +25,8 @@ from .limits import DEFAULT_WALKING_SPEED_MPS, NAO_WALK_LIMITS, WalkLimits
 PATH_SPACING_M = 0.1
 DEFAULT_RATE_HZ = 1.0 / DEFAULT_SAMPLE_TIME_S
 DEFAULT_GOAL_TOLERANCE_M = 0.05
-DEFAULT_MAX_LEAD_M = 0.25
+DEFAULT_MAX_LEAD_M = 0.15
+DEFAULT_MAX_HEADING_LAG_RAD = 0.35
 
 
 def wrap_angle(angle):
@@ -164,10 +167,11 @@ class TrackerConfig:
     memory_s: float = DEFAULT_MEMORY_S
     limits: WalkLimits = NAO_WALK_LIMITS
     max_lead_m: float = DEFAULT_MAX_LEAD_M
+    max_heading_lag_rad: float = DEFAULT_MAX_HEADING_LAG_RAD
 
     def __post_init__(self):
         for name, may_be_infinite in (('rate_hz', False), ('memory_s', False), ('goal_tolerance_m', False),
-                                      ('max_lead_m', True)):
+                                      ('max_lead_m', True), ('max_heading_lag_rad', True)):
             value = getattr(self, name)
             if (isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0.0
                     or (value == np.inf and not may_be_infinite)):
@@ -249,7 +253,9 @@ class PathTracker:
             raise ValueError(f't must be a finite time not before the previous update ({self._last_time} s), got {t!r}')
         elapsed = t - self._last_time
         self._last_time = float(t)
-        waiting = np.hypot(*(self.trajectory.pose(self._progress)[:2] - pose[:2])) > self.config.max_lead_m
+        reference = self.trajectory.pose(self._progress)
+        waiting = (np.hypot(*(reference[:2] - pose[:2])) > self.config.max_lead_m
+                   or abs(wrap_angle(reference[2] - pose[2])) > self.config.max_heading_lag_rad)
         if not (waiting or self._goal_reached):
             self._progress = min(self._progress + self.speed * elapsed, self.trajectory.length)
         desired = self.trajectory.pose(self._progress)
