@@ -18,6 +18,7 @@
   <exec_depend>nao_foql_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- nao_bridge only: NAOqi (libqi) Python bindings, pip package "qi" (no rosdep key) -->
 
   <test_depend>python3-pytest</test_depend>
 

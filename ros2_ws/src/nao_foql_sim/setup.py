@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'nao_sim = nao_foql_sim.sim_node:main',
+            'nao_bridge = nao_foql_sim.nao_bridge_node:main',
         ],
     },
 )
