@@ -31,6 +31,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
 from mission_monitor import MissionMonitor  # noqa: E402
+from process_guard import die_with_parent  # noqa: E402
 from nao_foql_sim.scenario import ScenarioError, load_scenario  # noqa: E402
 
 SRC = REPO_ROOT / 'ros2_ws' / 'src'
@@ -72,7 +73,7 @@ class NodeProcess:
         self._quiet = quiet
         self.popen = subprocess.Popen(
             argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            start_new_session=True, text=True, bufsize=1)
+            preexec_fn=die_with_parent, text=True, bufsize=1)
         self._reader = threading.Thread(target=self._read_output, daemon=True)
         self._reader.start()
 
@@ -261,9 +262,11 @@ class Bringup:
         except SystemExit as error:
             exit_code, reason = 1, str(error)
         finally:
-            if exit_code != 0 or self.stop_requested:
-                self.stop_robot(stop_publisher)
-            self.stop_all()
+            try:
+                if exit_code != 0 or self.stop_requested:
+                    self.stop_robot(stop_publisher)
+            finally:
+                self.stop_all()
             if recorder:
                 recorder.close()
                 print(f'bringup: recorded {sum(recorder.message_counts.values())} messages on '

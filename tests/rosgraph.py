@@ -3,7 +3,8 @@
 Every graph gets its own ROS_DOMAIN_ID (claimed with a lock file so concurrent
 test runs on one machine never share one), localhost-only discovery and its own
 ROS_LOG_DIR. Node processes run in their own process group, and the group is
-killed when the graph closes, so no process outlives its test. Waiting is always
+killed when the graph closes (and by the kernel if pytest itself dies), so no
+process outlives its test. Waiting is always
 on a condition (discovery, a message count) with a timeout, never a fixed sleep.
 """
 import fcntl
@@ -18,6 +19,7 @@ from pathlib import Path
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
+from process_guard import die_with_parent
 from rosgraph_types import message_class  # noqa: F401  (re-exported for tests)
 
 DOMAIN_IDS = range(1, 101)
@@ -60,7 +62,7 @@ class NodeProcess:
         self._log = open(log_path, 'wb')
         self.popen = subprocess.Popen(
             argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL, start_new_session=True)
+            stdin=subprocess.DEVNULL, preexec_fn=die_with_parent)
 
     @property
     def pid(self):

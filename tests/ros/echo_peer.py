@@ -12,7 +12,7 @@ from geometry_msgs.msg import PoseStamped
 from nao_foql_msgs.srv import PlanPath
 from rclpy.executors import ExternalShutdownException
 
-from rosgraph import message_class
+from rosgraph_types import message_class
 
 
 def topic_suffix(type_name):

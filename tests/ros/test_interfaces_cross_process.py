@@ -22,8 +22,8 @@ def test_every_project_message_is_covered():
 
 @pytest.fixture
 def peer(ros_graph):
-    env_path = str(Path(__file__).resolve().parents[1])
-    ros_graph.env['PYTHONPATH'] = env_path + ':' + ros_graph.env.get('PYTHONPATH', '')
+    scripts = str(Path(__file__).resolve().parents[2] / 'scripts')
+    ros_graph.env['PYTHONPATH'] = scripts + ':' + ros_graph.env.get('PYTHONPATH', '')
     return ros_graph.start('echo_peer', ['python', PEER, *MESSAGES])
 
 
