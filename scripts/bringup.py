@@ -216,11 +216,6 @@ class Bringup:
 
     def start_nodes(self):
         overrides = node_overrides(self.args, self.scenario)
-        missing = [spec for spec in self.specs if not (SRC / spec.package / spec.package /
-                                                         (spec.module.split('.')[-1] + '.py')).is_file()]
-        if missing:
-            names = ', '.join(spec.name for spec in missing)
-            raise SystemExit(f'bringup: not implemented yet: {names} (module missing); nothing was started')
         for spec in self.specs:
             self.processes.append(NodeProcess(spec, node_argv(spec, overrides[spec.name]), self.env,
                                               self.args.quiet, self.run_dir))
