@@ -1,0 +1,63 @@
+"""The user-facing scripts: started with another Python, and topic_echo printing a latched topic."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path as PathMsg
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+SCRIPTS = Path(__file__).resolve().parents[2] / 'scripts'
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def base_python():
+    """The interpreter the venv was made from: a Python without the project's packages."""
+    for name in ('python3', 'python'):
+        candidate = Path(sys.base_prefix) / 'bin' / name
+        if candidate.exists():
+            return str(candidate)
+    raise FileNotFoundError(f'no python under {sys.base_prefix}/bin')
+
+
+def test_bringup_reexecutes_itself_under_the_venv(tmp_path):
+    env = {key: value for key, value in os.environ.items()
+           if key not in ('VIRTUAL_ENV', 'PYTHONPATH', '_ROS_WHEELS_BOOTSTRAP_COMPLETE')}
+    env['ROS_LOG_DIR'] = str(tmp_path)
+    probe = subprocess.run([base_python(), '-c', 'import rclpy'], capture_output=True, env=env)
+    assert probe.returncode != 0, 'the base Python must not have rclpy, or this test proves nothing'
+    result = subprocess.run([base_python(), str(SCRIPTS / 'bringup.py'), '--help'],
+                            capture_output=True, text=True, timeout=120, env=env)
+    assert result.returncode == 0, result.stderr
+    assert '--until-goal' in result.stdout and '--robot' in result.stdout
+
+
+def test_bringup_rejects_a_broken_scenario_naming_the_field(tmp_path):
+    broken = tmp_path / 'broken.yaml'
+    broken.write_text('name: broken\nstart: {x: 0.0, y: 0.0}\ngoal: {x: 2.0, y: 0.0}\nobstacles: []\n'
+                      'landmarks: []\nmotion_noise_q: -1\n')
+    result = subprocess.run([sys.executable, str(SCRIPTS / 'bringup.py'), '--scenario', str(broken),
+                             '--run-dir', str(tmp_path / 'run')], capture_output=True, text=True, timeout=120)
+    assert result.returncode != 0
+    assert 'motion_noise_q' in result.stderr and str(broken) in result.stderr
+
+
+def test_topic_echo_prints_the_latched_path_as_yaml(ros_graph):
+    publisher = ros_graph.node.create_publisher(PathMsg, '/foql/path', LATCHED)
+    path = PathMsg()
+    path.header.frame_id = 'map'
+    for x in (0.2, 0.3):
+        pose = PoseStamped()
+        pose.header.frame_id = 'map'
+        pose.pose.position.x = x
+        path.poses.append(pose)
+    publisher.publish(path)  # before topic_echo starts: it must still get it
+    echo = ros_graph.start('topic_echo', ['python', str(SCRIPTS / 'topic_echo.py'), '/foql/path', '--count', '1',
+                                          '--domain-id', str(ros_graph.domain_id)])
+    echo.may_exit = True
+    assert ros_graph.wait_for_exit(echo, 60.0) == 0, echo.log_tail()
+    printed = yaml.safe_load(echo.log_tail(200).split('---')[0])
+    assert printed['header']['frame_id'] == 'map'
+    assert [p['pose']['position']['x'] for p in printed['poses']] == [0.2, 0.3]
