@@ -15,13 +15,13 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nao_foql_msgs.msg import LandmarkArray, LearningStats, ObstacleAlert
 from nao_foql_msgs.srv import PlanPath
 from nav_msgs.msg import Path
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from nao_foql_planner.config import PlannerConfig
 from nao_foql_planner.learner import ALGORITHMS
 from nao_foql_planner.planning import plan
+from nao_foql_planner.ros_main import run_node
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -165,21 +165,7 @@ class FoqlPlannerNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = FoqlPlannerNode()
-    except (ValueError, rclpy.exceptions.ParameterException) as error:
-        print(f'foql_planner: refusing to start: {error}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(FoqlPlannerNode, 'foql_planner', args)
 
 
 if __name__ == '__main__':

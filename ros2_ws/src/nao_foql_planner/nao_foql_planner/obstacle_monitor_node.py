@@ -7,12 +7,12 @@ from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
 from nao_foql_msgs.msg import ObstacleAlert
 from nav_msgs.msg import Path
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import LaserScan
 
 from nao_foql_planner.obstacle_monitor import MonitorConfig, ObstacleMonitor, scan_points_in_base
+from nao_foql_planner.ros_main import run_node
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 PATH_END_TOLERANCE_M = 0.15
@@ -95,21 +95,7 @@ class ObstacleMonitorNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = ObstacleMonitorNode()
-    except (ValueError, rclpy.exceptions.ParameterException) as error:
-        print(f'obstacle_monitor: refusing to start: {error}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(ObstacleMonitorNode, 'obstacle_monitor', args)
 
 
 if __name__ == '__main__':
