@@ -9,7 +9,11 @@ foql_planner:
     # Checkerboard model and learners (defaults from the paper).
     cell_size_m: 0.1
     margin_m: 0.4
-    safe_distance_m: 0.3
+    # The paper's safe distance is 0.3 m. The board knows only the laser returns seen at the
+    # trigger pose (never an obstacle's far side) in FastSLAM's map; on the paper scenario,
+    # paths planned at 0.3 m came within 0.255 m of the true surfaces (6 trigger poses x 3
+    # learners x 4 seeds), at 0.32 m within 0.303 m. The 2 cm inflation covers what is unseen.
+    safe_distance_m: 0.32
     target_reward: 100.0        # Eq. 6
     danger_reward: -100.0       # Eq. 6
     gamma: 0.9                  # Eq. 4
