@@ -121,3 +121,28 @@ def test_ahead_means_toward_the_goal_when_it_is_known():
     pose = (1.5, 0.0, -math.pi / 2)
     assert ObstacleMonitor().update(pole, pose) is not None
     assert ObstacleMonitor().update(pole, pose, goal_xy=(2.5, 0.5)) is None
+
+
+def test_returns_seen_close_to_the_rest_of_the_path_ask_for_a_new_plan():
+    monitor = ObstacleMonitor()
+    monitor.update(points(scan_of_pole(0.39, 0.0)), (0.0, 0.0, 0.0))
+    path = [(0.0, 0.1 * k) for k in range(5)] + [(0.1 * k, 0.4) for k in range(1, 15)] + [(1.4, 0.3), (1.4, 0.2)]
+    monitor.start_avoiding(path)
+    robot = (0.8, 0.4, 0.0)
+
+    def pole_at(x, y):
+        return points(scan_of_pole(math.hypot(x - robot[0], y - robot[1]), math.atan2(y - robot[1], x - robot[0])))
+
+    assert monitor.update(pole_at(1.4, -0.15), robot) is None  # surface 0.30 m from the last waypoint
+    alert = monitor.update(pole_at(1.4, -0.05), robot)         # surface 0.20 m from it: the path is unsafe
+    assert alert is not None
+    # The new plan gets every point known so far (the first pole too), not only this scan's.
+    assert np.min(np.hypot(*(alert.obstacle_points - [0.34, 0.0]).T)) < 0.02
+
+
+def test_the_path_already_walked_is_not_validated():
+    monitor = ObstacleMonitor()
+    monitor.update(points(scan_of_pole(0.39, 0.0)), (0.0, 0.0, 0.0))
+    monitor.start_avoiding([(0.0, 0.1 * k) for k in range(5)] + [(0.1 * k, 0.4) for k in range(1, 15)])
+    behind = points(scan_of_pole(0.3, math.radians(200 - 360)))  # near the start of the path, behind the robot
+    assert monitor.update(behind, (1.0, 0.4, 0.0)) is None

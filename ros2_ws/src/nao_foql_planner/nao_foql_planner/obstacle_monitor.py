@@ -14,6 +14,12 @@ closer than the safe distance re-triggers. After the path, a new obstacle
 triggers at the trigger distance again, a known one only inside the safe
 distance (the robot drifted into danger), so the robot rejoining its course
 next to the obstacle it just avoided does not start another plan.
+
+Path validation: the board was built from what the laser saw at the trigger
+pose, never an obstacle's far side. While a path is followed, if returns seen
+now lie closer than `path_clearance` to the rest of the path (at least
+`min_beams` of them), the path is no longer safe and an alert asks for a new
+plan from here, with every point known so far.
 """
 import math
 from dataclasses import dataclass
@@ -29,12 +35,14 @@ class MonitorConfig:
     sector_half_angle: float = math.radians(90.0)  # returns within this angle of the heading count
     perception_radius: float = 1.5   # returns within this range are reported as obstacle points [m]
     same_obstacle_radius: float = 0.15  # a return this close to a reported point is the same obstacle [m]
+    path_clearance: float = 0.27     # returns closer than this to the rest of the path invalidate it [m]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
     laser_y: float = 0.0
     laser_yaw: float = 0.0
 
     def __post_init__(self):
-        for name in ('trigger_distance', 'safe_distance', 'perception_radius', 'same_obstacle_radius'):
+        for name in ('trigger_distance', 'safe_distance', 'perception_radius', 'same_obstacle_radius',
+                     'path_clearance'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
@@ -87,14 +95,25 @@ class ObstacleMonitor:
         self.config = config
         self.avoiding = False
         self._reported = np.empty((0, 2))
+        self._path = np.empty((0, 2))
 
-    def start_avoiding(self):
-        """An avoidance path is being followed: suppress re-triggers by the reported obstacles."""
+    def start_avoiding(self, path_xy=None):
+        """An avoidance path (map frame, if given) is being followed: suppress re-triggers, validate the path."""
         self.avoiding = True
+        self._path = np.empty((0, 2)) if path_xy is None else np.asarray(path_xy, dtype=float).reshape(-1, 2)
 
     def finish_avoiding(self):
         """The avoidance path is done: obstacles ahead may trigger again."""
         self.avoiding = False
+        self._path = np.empty((0, 2))
+
+    def _path_violations(self, points_map, robot_xy):
+        """Which points lie within path_clearance of the path from its waypoint nearest the robot on."""
+        if not len(self._path) or not len(points_map):
+            return np.zeros(len(points_map), dtype=bool)
+        rest = self._path[np.argmin(np.linalg.norm(self._path - robot_xy, axis=1)):]
+        offsets = points_map[:, None, :] - rest[None, :, :]
+        return np.linalg.norm(offsets, axis=2).min(axis=1) < self.config.path_clearance
 
     def update(self, points_base, pose, goal_xy=None):
         """Return an Alert if this scan (points in base_link, robot pose in map) must trigger, else None."""
@@ -113,13 +132,17 @@ class ObstacleMonitor:
         else:
             threshold = np.where(known, config.safe_distance, config.trigger_distance)
         close = ahead & (distances <= threshold)
-        if np.count_nonzero(close) < config.min_beams:
+        blocking = self._path_violations(points_map, np.asarray(pose[:2], dtype=float)) if self.avoiding else close
+        if np.count_nonzero(close) < config.min_beams and np.count_nonzero(blocking) < config.min_beams:
             return None
         nearby = points_map[distances <= config.perception_radius]
         self._reported = np.vstack([self._reported, nearby])
+        known_nearby = self._reported[np.linalg.norm(self._reported - pose[:2], axis=1) <= config.perception_radius]
         self.avoiding = True
-        return Alert(d_ro=float(distances[ahead].min()), beams_in_range=int(np.count_nonzero(close)),
-                     obstacle_points=nearby)
+        self._path = np.empty((0, 2))
+        return Alert(d_ro=float(distances[ahead].min()) if ahead.any() else float(distances.min()),
+                     beams_in_range=int(max(np.count_nonzero(close), np.count_nonzero(blocking))),
+                     obstacle_points=known_nearby)
 
     def _known(self, points_map):
         """Which points lie within same_obstacle_radius of a point already reported."""

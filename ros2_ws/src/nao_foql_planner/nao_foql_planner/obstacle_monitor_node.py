@@ -28,7 +28,7 @@ class ObstacleMonitorNode(Node):
         defaults = MonitorConfig()
         values = {name: self.declare_parameter(name, getattr(defaults, name)).value
                   for name in ('trigger_distance', 'safe_distance', 'min_beams', 'perception_radius',
-                               'same_obstacle_radius', 'laser_x', 'laser_y', 'laser_yaw')}
+                               'same_obstacle_radius', 'path_clearance', 'laser_x', 'laser_y', 'laser_yaw')}
         values['sector_half_angle'] = math.radians(
             self.declare_parameter('sector_half_angle_deg', math.degrees(defaults.sector_half_angle)).value)
         self.pose_timeout = Duration(seconds=self.declare_parameter('pose_timeout', 0.5).value)
@@ -62,7 +62,7 @@ class ObstacleMonitorNode(Node):
         if msg.poses:
             end = msg.poses[-1].pose.position
             self.path_end = (end.x, end.y)
-            self.monitor.start_avoiding()
+            self.monitor.start_avoiding([[p.pose.position.x, p.pose.position.y] for p in msg.poses])
 
     def on_scan(self, msg):
         if self.pose is None:
