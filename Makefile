@@ -22,7 +22,7 @@ $(VENV)/.stamp-venv: tools/check_system.sh
 
 $(VENV)/.stamp-requirements: requirements.txt $(VENV)/.stamp-venv
 	@echo "nao-foql setup: installing pinned requirements into $(VENV) ..."
-	$(VPY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	@$(VPY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
 	@touch $@
 
 # nao_foql_msgs: plain CMake build with the wheels, installed into the venv prefix
@@ -30,19 +30,19 @@ $(VENV)/.stamp-requirements: requirements.txt $(VENV)/.stamp-venv
 $(VENV)/.stamp-msgs: $(MSGS_FILES) $(VENV)/.stamp-requirements
 	@echo "nao-foql setup: building nao_foql_msgs ..."
 	@rm -rf $(MSGS_BUILD) && mkdir -p build
-	AMENT_PREFIX_PATH=$(abspath $(VENV)) CMAKE_PREFIX_PATH=$(abspath $(VENV)) \
+	@AMENT_PREFIX_PATH=$(abspath $(VENV)) CMAKE_PREFIX_PATH=$(abspath $(VENV)) \
 	  cmake -S $(MSGS) -B $(MSGS_BUILD) -DCMAKE_INSTALL_PREFIX=$(abspath $(VENV)) \
 	  -DPython3_EXECUTABLE=$(abspath $(VPY)) -DBUILD_TESTING=OFF > $(MSGS_BUILD).log 2>&1 \
 	  || (tail -30 $(MSGS_BUILD).log; echo "nao-foql setup: cmake configure of nao_foql_msgs failed, full log in $(MSGS_BUILD).log"; exit 1)
-	cmake --build $(MSGS_BUILD) -j2 >> $(MSGS_BUILD).log 2>&1 \
+	@cmake --build $(MSGS_BUILD) -j2 >> $(MSGS_BUILD).log 2>&1 \
 	  || (tail -30 $(MSGS_BUILD).log; echo "nao-foql setup: build of nao_foql_msgs failed, full log in $(MSGS_BUILD).log"; exit 1)
-	cmake --install $(MSGS_BUILD) >> $(MSGS_BUILD).log 2>&1
+	@cmake --install $(MSGS_BUILD) >> $(MSGS_BUILD).log 2>&1
 	@touch $@
 
 # The four ament_python packages, editable, so tests and scripts run the source tree.
 $(VENV)/.stamp-packages: $(PY_PACKAGE_FILES) $(VENV)/.stamp-msgs
 	@echo "nao-foql setup: installing the Python packages (editable) ..."
-	PYTHONWARNINGS=ignore $(VPY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation \
+	@PYTHONWARNINGS=ignore $(VPY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation \
 	  $(foreach p,$(PY_PACKAGES),-e ros2_ws/src/$(p))
 	@touch $@
 
