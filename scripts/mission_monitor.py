@@ -42,7 +42,6 @@ class MissionMonitor:
         self.landmarks = None
         self.status = None
         self.goal_reached = False
-        self.last_error = None
         self.alert_to_path_ms = []   # wall time from receiving an alert to receiving the path it caused
         self._alert_received = None
         node.create_subscription(Odometry, '/sim/ground_truth', self._on_truth, 10)
@@ -103,7 +102,6 @@ class MissionMonitor:
             'triggered_at': self.alerts[-1] if self.alerts else None})
 
     def _on_error(self, msg):
-        self.last_error = msg
         self.goal_reached = self.goal_reached or msg.goal_reached
 
     def _on_landmarks(self, msg):
