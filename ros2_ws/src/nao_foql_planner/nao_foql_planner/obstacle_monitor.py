@@ -132,8 +132,8 @@ class ObstacleMonitor:
         else:
             threshold = np.where(known, config.safe_distance, config.trigger_distance)
         close = ahead & (distances <= threshold)
-        blocking = self._path_violations(points_map, np.asarray(pose[:2], dtype=float)) if self.avoiding else close
-        if np.count_nonzero(close) < config.min_beams and np.count_nonzero(blocking) < config.min_beams:
+        blocking = self._path_violations(points_map, np.asarray(pose[:2], dtype=float))
+        if max(np.count_nonzero(close), np.count_nonzero(blocking)) < config.min_beams:
             return None
         nearby = points_map[distances <= config.perception_radius]
         self._reported = np.vstack([self._reported, nearby])
