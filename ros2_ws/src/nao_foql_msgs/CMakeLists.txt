@@ -14,6 +14,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/LandmarkArray.msg"
   "msg/TrackingError.msg"
   "msg/SimStatus.msg"
+  "msg/GoalStatus.msg"
+  "msg/SafetyStatus.msg"
   "srv/PlanPath.srv"
   DEPENDENCIES std_msgs geometry_msgs nav_msgs
 )

@@ -8,4 +8,5 @@ float64 position_error               # Euclidean distance desired-actual [m]
 geometry_msgs/Pose desired_pose      # map frame
 geometry_msgs/Twist correction       # PI^alpha correction alone
 geometry_msgs/Twist command          # feed-forward + correction, after saturation (what /cmd_vel carries)
-bool goal_reached
+bool goal_reached                   # the controller's belief: its pose estimate is at the goal
+geometry_msgs/Point goal             # map frame: the goal this command leads to
