@@ -19,6 +19,10 @@ class PlanResult:
     steps_per_episode: tentative steps of each learning episode (paper Fig. 9b).
     episode_optimal: first episode after which the greedy path had the optimal number of steps and kept it
     to the last episode run (None if never); optimal_steps is the referee's optimum (None if unreachable).
+    unreachable: the referee proved that no safe path exists on the board (the danger area separates the
+    robot from the target, or no state of the board is safe): planning again from the same place cannot help.
+    The board covers the obstacle points with margins wider than the safe distance, so a safe ring runs
+    round all of them: only a target or a robot enclosed by obstacle points is cut off.
     """
     success: bool
     message: str
@@ -34,6 +38,7 @@ class PlanResult:
     planning_time_ms: float
     board: Board | None
     q: np.ndarray | None
+    unreachable: bool = False
 
 
 def plan(obstacle_points, robot_xy, goal_xy, algorithm: str = 'foql', max_episodes: int = 200, seed: int = 0,
@@ -58,12 +63,12 @@ def plan(obstacle_points, robot_xy, goal_xy, algorithm: str = 'foql', max_episod
         raise ValueError(f'config must be a PlannerConfig, got {config!r}')
 
     def result(success, message, path_xy, target_xy, board=None, learner=None, steps=(), path_steps=0,
-               episode_optimal=None, optimum=None):
+               episode_optimal=None, optimum=None, unreachable=False):
         return PlanResult(success=success, message=message, path_xy=path_xy, target_xy=target_xy, algorithm=name,
                           seed=int(seed), episodes_run=len(steps), steps_per_episode=list(steps),
                           episode_optimal=episode_optimal, optimal_steps=optimum, path_steps=path_steps,
                           planning_time_ms=(time.perf_counter() - began) * 1e3, board=board,
-                          q=None if learner is None else learner.q)
+                          q=None if learner is None else learner.q, unreachable=unreachable)
 
     if np.hypot(*(goal - robot)) < config.cell_size_m / 2:
         return result(True, 'the robot is already at the goal', robot[None], robot)
@@ -76,7 +81,7 @@ def plan(obstacle_points, robot_xy, goal_xy, algorithm: str = 'foql', max_episod
     notes = list(board.warnings)
     target_xy = board.state_xy([board.target])[0]
     if board.danger[board.start] or board.danger[board.target]:
-        return result(False, '; '.join(notes), np.empty((0, 2)), target_xy, board=board)
+        return result(False, '; '.join(notes), np.empty((0, 2)), target_xy, board=board, unreachable=True)
     if board.start == board.target:
         return result(True, '; '.join(notes + ['the robot is already at the target cell']),
                       board.state_xy([board.start]), target_xy, board=board, optimum=0)
@@ -84,7 +89,7 @@ def plan(obstacle_points, robot_xy, goal_xy, algorithm: str = 'foql', max_episod
     if optimum is None:
         notes.append(f'no safe path to the target: the danger area (within {config.safe_distance_m} m of an '
                      'obstacle point) separates the robot from it')
-        return result(False, '; '.join(notes), np.empty((0, 2)), target_xy, board=board)
+        return result(False, '; '.join(notes), np.empty((0, 2)), target_xy, board=board, unreachable=True)
 
     learner = QLearner(board, name, seed)
     steps, path_steps, path, repeats = [], [], None, 0
