@@ -187,6 +187,22 @@ class RosGraph:
         self.spin_until(future.done, timeout, f'a response from {name}')
         return future.result()
 
+    def set_parameters(self, node_name, timeout=20.0, **values):
+        """Set parameters of a node through its parameter service (as `ros2 param set` does); the results."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()
+                                                    for name, value in values.items()])
+        return self.call(SetParameters, f'/{node_name}/set_parameters', request, timeout).results
+
+    def get_parameters(self, node_name, *names, timeout=20.0):
+        """{name: value} of a node's parameters through its parameter service (as `ros2 param get` does)."""
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.parameter import parameter_value_to_python
+        response = self.call(GetParameters, f'/{node_name}/get_parameters', GetParameters.Request(names=list(names)),
+                             timeout)
+        return {name: parameter_value_to_python(value) for name, value in zip(names, response.values)}
+
     def describe_processes(self):
         return '\n'.join(
             f'--- {p.name} (pid {p.pid}, {"running" if p.running() else f"exit {p.popen.returncode}"}) ---\n'

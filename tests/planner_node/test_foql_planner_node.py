@@ -1,17 +1,23 @@
-"""foql_planner in a real rclpy graph: alert -> latched /foql/path + /foql/stats, the service, failures."""
+"""foql_planner in a real rclpy graph: the goal rule, alert -> latched /foql/path + /foql/stats, honest ends,
+runtime parameters, the service."""
+import array
+import math
 import pathlib
+import subprocess
+import sys
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import Point, PoseStamped
-from nao_foql_msgs.msg import LearningStats, ObstacleAlert
+from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
+from nao_foql_msgs.msg import GoalStatus, LearningStats, ObstacleAlert
 from nao_foql_msgs.srv import PlanPath
-from nav_msgs.msg import Path
+from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 MODULE = 'nao_foql_planner.foql_planner_node'
-SAFE_DISTANCE = 0.3
+SAFE_DISTANCE = 0.32
+PARAMS_FILE = pathlib.Path(__file__).resolve().parents[2] / 'ros2_ws/src/nao_foql_planner/config/foql_planner.yaml'
 
 
 def pole_outline(x, y, radius=0.05, count=24):
@@ -22,78 +28,217 @@ def pole_outline(x, y, radius=0.05, count=24):
 PAPER_POINTS = np.vstack([pole_outline(0.6, 0.0), pole_outline(1.15, -0.3)])
 
 
-def alert_message(points, robot=(0.2, 0.0)):
-    msg = ObstacleAlert()
-    msg.header.frame_id = 'map'
-    msg.triggered = True
-    msg.d_ro = 0.35
-    msg.robot_pose.position.x, msg.robot_pose.position.y = robot
-    msg.robot_pose.orientation.w = 1.0
-    msg.obstacle_points = [Point(x=float(x), y=float(y)) for x, y in points]
-    return msg
+class Planner:
+    """The planner node under test, with the probe's publishers and what it published."""
 
+    def __init__(self, graph, *params):
+        args = ['--ros-args', '--params-file', str(PARAMS_FILE), '-p', 'use_landmarks:=false']
+        for param in params:
+            args += ['-p', param]
+        self.graph = graph
+        self.process = graph.start_module('foql_planner', MODULE, *args)
+        self.goal_pose = graph.node.create_publisher(PoseStamped, '/goal_pose', 10)
+        self.alerts = graph.node.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
+        self.poses = graph.node.create_publisher(PoseWithCovarianceStamped, '/slam/pose', 10)
+        self.maps = graph.node.create_publisher(OccupancyGrid, '/foql/local_map', LATCHED)
+        self.goals = graph.subscribe('/foql/goal', PoseStamped, LATCHED)
+        self.statuses = graph.subscribe('/foql/goal_status', GoalStatus, LATCHED)
+        self.paths = graph.subscribe('/foql/path', Path, LATCHED)
+        self.stats = graph.subscribe('/foql/stats', LearningStats)
+        for publisher, topic in ((self.goal_pose, '/goal_pose'), (self.alerts, '/foql/alert'),
+                                 (self.poses, '/slam/pose'), (self.maps, '/foql/local_map')):
+            graph.spin_until(lambda p=publisher: p.get_subscription_count() > 0, 30.0, f'the planner on {topic}')
+        graph.spin_until(lambda: graph.node.count_publishers('/foql/stats') > 0, 30.0, 'the planner publishing')
 
-PARAMS_FILE = pathlib.Path(__file__).resolve().parents[2] / 'ros2_ws/src/nao_foql_planner/config/foql_planner.yaml'
+    def send_goal(self, x, y, frame='map', z=0.0):
+        goal = PoseStamped()
+        goal.header.frame_id = frame
+        goal.header.stamp = self.graph.node.get_clock().now().to_msg()
+        goal.pose.position.x, goal.pose.position.y, goal.pose.position.z = x, y, z
+        goal.pose.orientation.w = 1.0
+        count = len(self.statuses)
+        self.goal_pose.publish(goal)
+        self.graph.spin_until(lambda: len(self.statuses) > count, 20.0, 'a /foql/goal_status answer')
+        return self.statuses[-1]
 
+    def send_pose(self, x, y):
+        msg = PoseWithCovarianceStamped()
+        msg.header.frame_id = 'map'
+        msg.header.stamp = self.graph.node.get_clock().now().to_msg()
+        msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+        msg.pose.pose.orientation.w = 1.0
+        self.poses.publish(msg)
 
-def setup_planner(graph, *params):
-    args = ['--ros-args', '--params-file', str(PARAMS_FILE), '-p', 'use_landmarks:=false']
-    for param in params:
-        args += ['-p', param]
-    graph.start_module('foql_planner', MODULE, *args)
-    goal_publisher = graph.node.create_publisher(PoseStamped, '/goal_pose', LATCHED)
-    goal = PoseStamped()
-    goal.header.frame_id = 'map'
-    goal.pose.position.x = 2.0
-    goal.pose.orientation.w = 1.0
-    goal_publisher.publish(goal)
-    alerts = graph.node.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
-    graph.spin_until(lambda: alerts.get_subscription_count() > 0, 30.0, 'the planner on /foql/alert')
-    graph.spin_until(lambda: goal_publisher.get_subscription_count() > 0, 30.0, 'the planner on /goal_pose')
-    return alerts, goal_publisher
+    def send_alert(self, points, robot=(0.2, 0.0), stamp=None):
+        msg = ObstacleAlert()
+        msg.header.frame_id = 'map'
+        msg.header.stamp = stamp or self.graph.node.get_clock().now().to_msg()
+        msg.triggered = True
+        msg.d_ro = 0.35
+        msg.robot_pose.position.x, msg.robot_pose.position.y = robot
+        msg.robot_pose.orientation.w = 1.0
+        msg.obstacle_points = [Point(x=float(x), y=float(y)) for x, y in points]
+        self.alerts.publish(msg)
+        return msg
+
+    def send_map(self, occupied_xy, resolution=0.025, origin=(-2.0, -2.0), cells=200):
+        grid = OccupancyGrid()
+        grid.header.frame_id = 'map'
+        grid.info.resolution = resolution
+        grid.info.width = grid.info.height = cells
+        grid.info.origin.position.x, grid.info.origin.position.y = origin
+        grid.info.origin.orientation.w = 1.0
+        data = np.zeros((cells, cells), dtype=np.int8)
+        for x, y in occupied_xy:
+            data[int((y - origin[1]) / resolution), int((x - origin[0]) / resolution)] = 100
+        grid.data = array.array('b', data.tobytes())
+        self.maps.publish(grid)
+
+    def log_count(self, text):
+        return self.process.log_tail(400).count(text)
 
 
 def path_points(path):
-    return np.array([[p.pose.position.x, p.pose.position.y] for p in path.poses])
+    return np.array([[p.pose.position.x, p.pose.position.y] for p in path.poses]).reshape(-1, 2)
+
+
+def stamp_of(msg):
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+@pytest.fixture
+def planner(ros_graph):
+    return Planner(ros_graph)
 
 
 @pytest.mark.parametrize('algorithm', ['traditional', 'optimized', 'foql'])
 def test_alert_gives_a_safe_latched_path_and_stats(ros_graph, algorithm):
     """With the shipped params file every learner plans a safe path on the paper's obstacles."""
-    alerts, _goal = setup_planner(ros_graph, f'algorithm:={algorithm}')
-    stats = ros_graph.subscribe('/foql/stats', LearningStats)
-    alerts.publish(alert_message(PAPER_POINTS))
-    ros_graph.spin_until(lambda: stats, 60.0, '/foql/stats')
-    assert stats[0].success, stats[0].message
-    assert stats[0].algorithm == algorithm
-    assert stats[0].episodes == len(stats[0].steps_per_episode) > 0
-    # A late subscriber (as `ros2 topic echo` started afterwards) still gets the plan.
+    planner = Planner(ros_graph, f'algorithm:={algorithm}')
+    assert planner.send_goal(2.0, 0.0).status == GoalStatus.ACCEPTED
+    alert = planner.send_alert(PAPER_POINTS)
+    ros_graph.spin_until(lambda: planner.stats, 60.0, '/foql/stats')
+    stats = planner.stats[0]
+    assert stats.success, stats.message
+    assert stats.algorithm == algorithm
+    assert stats.episodes == len(stats.steps_per_episode) > 0
+    # A late subscriber (as `ros2 topic echo` started afterwards) gets the plan, stamped with its alert.
     path = ros_graph.wait_for_messages('/foql/path', Path, qos=LATCHED)[0]
-    assert path.header.frame_id == 'map'
+    assert path.header.frame_id == 'map' and path.header.stamp == alert.header.stamp
     points = path_points(path)
-    assert len(points) == stats[0].path_steps + 1
+    assert len(points) == stats.path_steps + 1
     np.testing.assert_allclose(points[0], [0.2, 0.0], atol=0.051)
-    steps = np.hypot(*np.diff(points, axis=0).T)
-    np.testing.assert_allclose(steps, 0.1, atol=1e-6)
+    np.testing.assert_allclose(np.hypot(*np.diff(points, axis=0).T), 0.1, atol=1e-6)
     clearance = np.min(np.hypot(*(points[:, None, :] - PAPER_POINTS[None, :, :]).transpose(2, 0, 1)), axis=1)
     assert clearance.min() > SAFE_DISTANCE
     assert abs(points[-1][1]) < 1e-6 and points[-1][0] > 1.15  # back on the course beyond the obstacles
 
 
-def test_unreachable_target_is_reported_and_the_robot_held(ros_graph):
-    alerts, _goal = setup_planner(ros_graph)
-    stats = ros_graph.subscribe('/foql/stats', LearningStats)
-    cage = pole_outline(0.2, 0.0, radius=0.5, count=64)  # the robot is safe inside, the target outside
-    alerts.publish(alert_message(cage))
-    ros_graph.spin_until(lambda: stats, 60.0, '/foql/stats')
-    assert not stats[0].success
-    assert 'no safe path' in stats[0].message
-    path = ros_graph.wait_for_messages('/foql/path', Path, qos=LATCHED)[0]
-    assert len(path.poses) == 0  # the controller holds still on an empty path
+def test_an_accepted_goal_is_published_with_an_empty_path_that_cancels_the_old_plan(planner, ros_graph):
+    first = planner.send_goal(2.0, 0.0)
+    assert first.status == GoalStatus.ACCEPTED and first.reason == ''
+    ros_graph.spin_until(lambda: planner.goals, 10.0, '/foql/goal')
+    planner.send_alert(PAPER_POINTS)
+    ros_graph.spin_until(lambda: planner.paths and len(planner.paths[-1].poses) > 0, 60.0, 'an avoidance path')
+    second = planner.send_goal(1.0, 1.5)
+    assert second.status == GoalStatus.ACCEPTED and 'cancelled' in second.reason
+    ros_graph.spin_until(lambda: len(planner.goals) == 2, 10.0, 'the second /foql/goal')
+    goal = planner.goals[-1]
+    assert goal.header.frame_id == 'map' and (goal.pose.position.x, goal.pose.position.y) == (1.0, 1.5)
+    assert stamp_of(goal) > stamp_of(planner.goals[0])
+    ros_graph.spin_until(lambda: len(planner.paths[-1].poses) == 0, 10.0, 'the empty path of the new goal')
+    assert planner.paths[-1].header.stamp == goal.header.stamp
 
 
-def test_plan_service(ros_graph):
-    setup_planner(ros_graph)
+@pytest.mark.parametrize('goal, words', [
+    ((math.nan, 0.0, 'map'), 'non-finite'),
+    ((1e9, 0.0, 'map'), 'farther than max_goal_distance_m'),
+    ((2.0, 0.0, ''), 'frame_id is empty'),
+    ((2.0, 0.0, 'odom'), 'no /slam/map_to_odom'),
+    ((2.0, 0.0, 'world'), '"world"'),
+])
+def test_a_bad_goal_is_rejected_once_and_the_goal_in_force_stays(planner, ros_graph, goal, words):
+    assert planner.send_goal(2.0, 0.0).status == GoalStatus.ACCEPTED
+    ros_graph.spin_until(lambda: planner.goals, 10.0, '/foql/goal')
+    x, y, frame = goal
+    status = planner.send_goal(x, y, frame)
+    assert status.status == GoalStatus.REJECTED
+    assert words in status.reason and 'the goal in force (2.00, 0.00) stays' in status.reason
+    ros_graph.spin_until(lambda: planner.log_count('goal rejected') == 1, 10.0, 'one log line')
+    assert len(planner.goals) == 1  # nothing new on /foql/goal
+    assert planner.log_count('goal rejected') == 1
+
+
+def test_a_goal_in_the_danger_area_of_the_local_map_is_rejected(planner, ros_graph):
+    planner.send_map(pole_outline(2.0, 0.3, radius=0.02))  # cell centres 0.29-0.33 m from (2, 0)
+    ros_graph.spin_until(lambda: planner.send_goal(2.0, 0.0).status == GoalStatus.REJECTED, 20.0,
+                         'the map reaching the planner')
+    assert 'danger area' in planner.statuses[-1].reason
+    assert planner.send_goal(2.0, -0.1).status == GoalStatus.ACCEPTED  # > 0.32 m from every occupied cell
+
+
+def test_the_same_goal_twice_changes_nothing(planner, ros_graph):
+    planner.send_goal(2.0, 0.0)
+    ros_graph.spin_until(lambda: planner.goals, 10.0, '/foql/goal')
+    planner.send_alert(PAPER_POINTS)
+    ros_graph.spin_until(lambda: planner.paths and len(planner.paths[-1].poses) > 0, 60.0, 'an avoidance path')
+    planner.goal_pose.publish(planner.goals[0])  # the same goal again (as a second publisher would send it)
+    assert planner.send_goal(math.nan, 0.0).status == GoalStatus.REJECTED  # sent after it: it was handled
+    assert len(planner.goals) == 1 and len(planner.paths[-1].poses) > 0
+
+
+def test_an_alert_from_before_the_goal_is_ignored(planner, ros_graph):
+    before = ros_graph.node.get_clock().now().to_msg()
+    planner.send_goal(2.0, 0.0)
+    planner.send_alert(PAPER_POINTS, stamp=before)
+    ros_graph.spin_until(lambda: 'raised before the goal in force' in planner.process.log_tail(), 10.0,
+                         'the stale alert noticed')
+    assert not planner.stats
+
+
+def test_an_enclosed_robot_ends_the_mission_as_unreachable(planner, ros_graph):
+    planner.send_goal(2.0, 0.0)
+    planner.send_alert(pole_outline(0.2, 0.0, radius=0.5, count=64))  # the robot is safe inside, the target outside
+    ros_graph.spin_until(lambda: planner.statuses[-1].status == GoalStatus.UNREACHABLE, 60.0, 'UNREACHABLE')
+    status = planner.statuses[-1]
+    assert 'no safe path' in status.reason
+    assert (status.goal.pose.position.x, status.goal.header.stamp) == (2.0, planner.goals[-1].header.stamp)
+    assert all(len(p.poses) == 0 for p in planner.paths)  # never a path into the cage wall
+
+
+def test_a_goal_blocked_for_the_timeout_is_unreachable(ros_graph):
+    planner = Planner(ros_graph, 'goal_blocked_timeout_s:=0.5')
+    planner.send_goal(2.0, 0.0)
+    planner.send_map(pole_outline(2.0, 0.0, radius=0.2))  # an obstacle seen around the goal after it was accepted
+    ros_graph.spin_until(lambda: planner.statuses[-1].status == GoalStatus.UNREACHABLE, 20.0, 'UNREACHABLE')
+    assert 'inside the danger area' in planner.statuses[-1].reason
+
+
+def test_no_progress_ends_the_mission_as_unreachable(ros_graph):
+    planner = Planner(ros_graph, 'progress_timeout_s:=1.5')
+    planner.send_goal(2.0, 0.0)
+    timer = ros_graph.node.create_timer(0.1, lambda: planner.send_pose(0.0, 0.0))  # a robot that never moves
+    ros_graph.spin_until(lambda: planner.statuses[-1].status == GoalStatus.UNREACHABLE, 20.0, 'UNREACHABLE')
+    ros_graph.node.destroy_timer(timer)
+    assert 'no progress toward the goal' in planner.statuses[-1].reason
+
+
+def test_runtime_parameters_are_validated_and_applied(planner, ros_graph):
+    refused = ros_graph.set_parameters('foql_planner', algorithm='nonsense')[0]
+    assert not refused.successful and 'algorithm must be one of' in refused.reason
+    out_of_range = ros_graph.set_parameters('foql_planner', max_episodes=0)[0]
+    assert not out_of_range.successful
+    assert ros_graph.get_parameters('foql_planner', 'algorithm', 'max_episodes') == \
+        {'algorithm': 'foql', 'max_episodes': 200}
+    assert ros_graph.set_parameters('foql_planner', algorithm='optimized', seed=7)[0].successful
+    assert ros_graph.get_parameters('foql_planner', 'algorithm', 'seed') == {'algorithm': 'optimized', 'seed': 7}
+    planner.send_goal(2.0, 0.0)
+    planner.send_alert(PAPER_POINTS)
+    ros_graph.spin_until(lambda: planner.stats, 60.0, '/foql/stats')
+    assert planner.stats[0].algorithm == 'optimized' and planner.stats[0].seed == 7
+
+
+def test_plan_service(planner, ros_graph):
     request = PlanPath.Request()
     request.start.position.x = 0.2
     request.start.orientation.w = 1.0
@@ -107,8 +252,6 @@ def test_plan_service(ros_graph):
 
 
 def test_unknown_algorithm_refuses_to_start(ros_graph):
-    import subprocess
-    import sys
     result = subprocess.run([sys.executable, '-m', MODULE, '--ros-args', '-p', 'algorithm:=sarsa'],
                             capture_output=True, text=True, timeout=60, env=ros_graph.env)
     assert result.returncode == 2

@@ -1,17 +1,30 @@
-# foql_planner: checkerboard FOQL planning on each obstacle alert (paper section 3.3; docs/planner.md).
+# foql_planner: the goal in force and checkerboard FOQL planning on each obstacle alert
+# (paper section 3.3; docs/planner.md). Every parameter may change at runtime (`ros2 param set`);
+# a change applies from the next plan and is refused, with the reason, if invalid.
 foql_planner:
   ros__parameters:
     algorithm: foql             # traditional | optimized | foql
     max_episodes: 200           # learning stops earlier once the greedy path is safe and stable
     seed: 0                     # action-selection seed (the n-th plan uses seed + n)
-    use_landmarks: true         # add FastSLAM landmarks near the robot to the alert's obstacle points
+    use_landmarks: true         # add FastSLAM landmarks near the robot to the obstacle points
     landmark_radius: 1.5        # [m]
+    map_radius_m: 1.5           # local-map obstacle points (far sides seen later included) within this of the robot [m]
+    # The one goal rule (nao_foql_planner/goals.py): frame map/odom/base_link, finite, within reach,
+    # outside the danger area of known obstacles.
+    max_goal_distance_m: 20.0
+    goal_duplicate_tolerance_m: 0.01  # a goal this close to the one in force changes nothing
+    # Honest ends (nao_foql_planner/progress.py): the goal is unreachable when it lies in the danger
+    # area this long, or the robot makes no progress toward it.
+    goal_blocked_timeout_s: 3.0
+    progress_timeout_s: 40.0          # walking time (planning excluded) without progress [s]
+    progress_min_improvement_m: 0.1
+    max_plans_without_progress: 10
     # Checkerboard model and learners (defaults from the paper).
     cell_size_m: 0.1
     margin_m: 0.4
-    # The paper's safe distance is 0.3 m. The board knows only the laser returns seen at the
-    # trigger pose (never an obstacle's far side) in FastSLAM's map; on the paper scenario,
-    # paths planned at 0.3 m came within 0.255 m of the true surfaces (6 trigger poses x 3
+    # The paper's safe distance is 0.3 m. The board knows only what the laser has seen (never an
+    # obstacle's unseen far side); on the paper scenario, paths planned at 0.3 m from the
+    # trigger-pose returns came within 0.255 m of the true surfaces (6 trigger poses x 3
     # learners x 4 seeds), at 0.32 m within 0.303 m. The 2 cm inflation covers what is unseen.
     safe_distance_m: 0.32
     target_reward: 100.0        # Eq. 6

@@ -1,29 +1,55 @@
-"""ROS node `foql_planner`: on /foql/alert, learn an avoidance path and publish it on /foql/path.
+"""ROS node `foql_planner`: the goal in force, and on /foql/alert an avoidance path learned on the checkerboard.
 
-The obstacle points are the alert's laser returns (map frame) plus, if enabled,
-the FastSLAM landmarks near the robot. The path is latched (TRANSIENT_LOCAL), so
-a late `ros2 topic echo /foql/path` receives the current plan. A failed plan
-publishes an empty path, which the controller takes as "hold still", and the
-reason on /foql/stats: the robot is never sent into the danger area.
+Goals. This is the only node that reads /goal_pose. It applies the one goal
+rule (goals.py), publishes an accepted goal on /foql/goal (latched; its stamp
+identifies it) and every decision on /foql/goal_status, with one log line.
+Accepting a goal cancels the plan for the previous one: the planner publishes
+an empty /foql/path stamped with the new goal ("no avoidance path: walk the
+straight line"), and monitor and controller, which follow /foql/goal, drop
+their own state for the old goal.
+
+Plans. On an alert for the goal in force, the board is built from the local
+obstacle map (/foql/local_map, owned by obstacle_monitor: everything seen near
+the robot, far sides included), the alert's returns and, if enabled, the
+FastSLAM landmarks, and the path (latched, stamped with the alert's stamp) is
+learned with the chosen learner.
+
+Honest ends. The goal is declared UNREACHABLE on /foql/goal_status (the
+controller stands, bringup exits 3) when the goal lies in the danger area of
+known obstacles for goal_blocked_timeout_s, when the referee proves that no safe
+path exists on the board, when the learner finds no safe path in
+LEARNER_ATTEMPTS tries, or when the robot makes no progress (progress.py).
 """
 import math
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
-from nao_foql_msgs.msg import LandmarkArray, LearningStats, ObstacleAlert
+from nao_foql_msgs.msg import GoalStatus, LandmarkArray, LearningStats, ObstacleAlert
 from nao_foql_msgs.srv import PlanPath
-from nav_msgs.msg import Path
+from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
 
-from nao_foql_planner.config import PlannerConfig
+from nao_foql_planner import parameters
+from nao_foql_planner.config import COLLISION_OPTIONS, FIS_DANGER_READINGS, OFF_BOARD_OPTIONS, PlannerConfig
+from nao_foql_planner.goals import GoalRejected, GoalRules, check_goal, goal_in_map, same_goal
 from nao_foql_planner.learner import ALGORITHMS
 from nao_foql_planner.planning import plan
+from nao_foql_planner.progress import ProgressRules, ProgressWatch
 from nao_foql_planner.ros_main import run_node
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LEARNER_ATTEMPTS = 3        # seeds tried before a learner failure ends the mission
+WATCH_PERIOD_S = 0.5        # progress and blocked-goal checks
+OCCUPIED = 100
+
+
+def yaw_of(q):
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 def path_message(points, stamp):
@@ -43,63 +69,259 @@ def path_message(points, stamp):
     return msg
 
 
+def occupied_cell_centres(grid: OccupancyGrid) -> np.ndarray:
+    """(N, 2) map-frame centres of the occupied cells of an axis-aligned OccupancyGrid in `map`."""
+    info = grid.info
+    cells = np.flatnonzero(np.asarray(grid.data, dtype=np.int8) == OCCUPIED)
+    rows, cols = np.divmod(cells, info.width)
+    return np.column_stack([info.origin.position.x + (cols + 0.5) * info.resolution,
+                            info.origin.position.y + (rows + 0.5) * info.resolution])
+
+
+SPECS = [
+    parameters.Spec('algorithm', 'foql', f'learner: one of {", ".join(ALGORITHMS)}', runtime=True),
+    parameters.Spec('max_episodes', 200, 'learning stops here at the latest', runtime=True, low=1, high=100000),
+    parameters.Spec('seed', 0, 'action-selection seed (the n-th plan uses seed + n)', runtime=True,
+                    low=0, high=2 ** 31 - 1),
+    parameters.Spec('use_landmarks', True, 'add FastSLAM landmarks near the robot to the obstacle points',
+                    runtime=True),
+    parameters.Spec('landmark_radius', 1.5, 'landmarks within this distance of the robot are used [m]',
+                    runtime=True, low=0.0, high=10.0),
+    parameters.Spec('map_radius_m', 1.5, 'local-map obstacle points within this distance of the robot go on '
+                    'the board [m]', runtime=True, low=0.0, high=10.0),
+    parameters.Spec('max_goal_distance_m', 20.0, 'goals farther than this from the robot are refused [m]',
+                    runtime=True, low=0.01, high=1000.0),
+    parameters.Spec('goal_duplicate_tolerance_m', 0.01, 'a goal this close to the goal in force is the same '
+                    'goal arriving again [m]', runtime=True, low=0.0001, high=1.0),
+    parameters.Spec('goal_blocked_timeout_s', 3.0, 'the goal lying in the danger area this long ends the '
+                    'mission as unreachable [s]', runtime=True, low=0.0, high=600.0),
+    parameters.Spec('progress_timeout_s', 40.0, 'walking time without progress toward the goal after which '
+                    'it is unreachable [s]', runtime=True, low=1.0, high=3600.0),
+    parameters.Spec('progress_min_improvement_m', 0.1, 'a drop of the distance to the goal by this much is '
+                    'progress [m]', runtime=True, low=0.001, high=10.0),
+    parameters.Spec('max_plans_without_progress', 10, 'plans in a row without progress after which the goal '
+                    'is unreachable', runtime=True, low=1, high=1000),
+    parameters.Spec('cell_size_m', 0.1, 'checkerboard cell [m] (paper: 0.1)', runtime=True, low=0.01, high=1.0),
+    parameters.Spec('margin_m', 0.4, 'board margin around the obstacle points [m] (paper: 0.4)', runtime=True,
+                    low=0.0, high=5.0),
+    parameters.Spec('safe_distance_m', 0.3, 'danger radius around obstacle points [m] (paper: 0.3)',
+                    runtime=True, low=0.01, high=5.0),
+    parameters.Spec('target_reward', 100.0, 'Eq. 6 reward of the target', runtime=True, low=1e-6, high=1e6),
+    parameters.Spec('danger_reward', -100.0, 'Eq. 6 reward of the danger area', runtime=True,
+                    low=-1e6, high=-1e-6),
+    parameters.Spec('gamma', 0.9, 'Eq. 4 discount', runtime=True, low=0.0, high=0.999999),
+    parameters.Spec('k', 2.0, 'Eq. 5 selection base (> 1)', runtime=True, low=1.000001, high=1000.0),
+    parameters.Spec('danger_q', -10.0, 'Eq. 7 Q of danger states', runtime=True, low=-1e6, high=1e6),
+    parameters.Spec('fis_danger_reading', 'state', f'what Eq. 7 applies to: {" | ".join(FIS_DANGER_READINGS)}',
+                    runtime=True),
+    parameters.Spec('collision', 'terminate', f'entering the danger area: {" | ".join(COLLISION_OPTIONS)}',
+                    runtime=True),
+    parameters.Spec('off_board', 'mask', f'moves off the board: {" | ".join(OFF_BOARD_OPTIONS)}', runtime=True),
+    parameters.Spec('max_steps_per_episode', 200, 'step cap of an episode', runtime=True, low=1, high=1000000),
+    parameters.Spec('stable_episodes', 5, 'learning stops once the greedy path stayed the same this long',
+                    runtime=True, low=1, high=10000),
+]
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything the node's parameters set, validated as a whole (at start and on every change)."""
+    algorithm: str
+    max_episodes: int
+    seed: int
+    use_landmarks: bool
+    landmark_radius: float
+    map_radius_m: float
+    goal_blocked_timeout_s: float
+    planner: PlannerConfig
+    goals: GoalRules
+    progress: ProgressRules
+
+    @classmethod
+    def from_values(cls, values):
+        if values['algorithm'] not in ALGORITHMS:
+            raise ValueError(f'algorithm must be one of {", ".join(ALGORITHMS)}, got {values["algorithm"]!r}')
+        planner = PlannerConfig(**{name: values[name] for name in PlannerConfig.parameter_names()})
+        return cls(algorithm=values['algorithm'], max_episodes=values['max_episodes'], seed=values['seed'],
+                   use_landmarks=values['use_landmarks'], landmark_radius=values['landmark_radius'],
+                   map_radius_m=values['map_radius_m'], goal_blocked_timeout_s=values['goal_blocked_timeout_s'],
+                   planner=planner,
+                   goals=GoalRules(max_distance_m=values['max_goal_distance_m'],
+                                   safe_distance_m=planner.safe_distance_m,
+                                   duplicate_tolerance_m=values['goal_duplicate_tolerance_m']),
+                   progress=ProgressRules(min_improvement_m=values['progress_min_improvement_m'],
+                                          timeout_s=values['progress_timeout_s'],
+                                          max_plans=values['max_plans_without_progress']))
+
+
 class FoqlPlannerNode(Node):
     def __init__(self):
         super().__init__('foql_planner')
-        self.algorithm = self.declare_parameter('algorithm', 'foql').value
-        if self.algorithm not in ALGORITHMS:
-            raise ValueError(f'algorithm must be one of {tuple(ALGORITHMS)}, got {self.algorithm!r}')
-        self.max_episodes = self.declare_parameter('max_episodes', 200).value
-        self.seed = self.declare_parameter('seed', 0).value
-        self.use_landmarks = self.declare_parameter('use_landmarks', True).value
-        self.landmark_radius = self.declare_parameter('landmark_radius', 1.5).value
-        for name, value, check in (('max_episodes', self.max_episodes, lambda v: isinstance(v, int) and v >= 1),
-                                   ('seed', self.seed, lambda v: isinstance(v, int) and v >= 0),
-                                   ('landmark_radius', self.landmark_radius,
-                                    lambda v: isinstance(v, (int, float)) and v >= 0.0)):
-            if not check(value):
-                raise ValueError(f'parameter {name} is out of range: {value!r}')
-        defaults = PlannerConfig()
-        self.config = PlannerConfig(**{name: self.declare_parameter(name, getattr(defaults, name)).value
-                                       for name in PlannerConfig.parameter_names()})
-        self.pose = None
-        self.goal = None
+        self.settings = Settings.from_values(parameters.declare(self, SPECS))
+        parameters.watch(self, SPECS, Settings.from_values, self.apply_settings)
+        self.pose = None            # (x, y, yaw) in map
+        self.odom_in_map = None     # (x, y, yaw): the map->odom correction
+        self.goal = None            # (x, y) in map of the goal in force
+        self.goal_stamp = None      # its identity: when it was accepted
+        self.unreachable = None     # why the goal in force was given up, or None
+        self.progress = None
+        self.blocked_since = None   # when the goal was first seen in the danger area (node clock, s)
+        self.map_points = np.empty((0, 2))
         self.landmarks = np.empty((0, 2))
         self.plans = 0
-        self.pending_alert = None
-        self.answered = None  # stamp of the last alert planned for
+        self.answered = None        # stamp of the last alert planned for
+        self.goal_publisher = self.create_publisher(PoseStamped, '/foql/goal', LATCHED)
+        self.status_publisher = self.create_publisher(GoalStatus, '/foql/goal_status', LATCHED)
         self.path_publisher = self.create_publisher(Path, '/foql/path', LATCHED)
         self.stats_publisher = self.create_publisher(LearningStats, '/foql/stats', 10)
+        # Both durabilities: a latched publisher (bringup) reaches a planner that starts late, and a volatile
+        # one (RViz, `ros2 topic pub`) is incompatible with a latched subscription. A latched goal arrives
+        # on both: the second is the goal in force again and changes nothing.
+        self.create_subscription(PoseStamped, '/goal_pose', self.on_goal_pose, LATCHED)
+        self.create_subscription(PoseStamped, '/goal_pose', self.on_goal_pose, 10)
         self.create_subscription(ObstacleAlert, '/foql/alert', self.on_alert, LATCHED)
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
+        self.create_subscription(PoseStamped, '/slam/map_to_odom', self.on_map_to_odom, 10)
+        self.create_subscription(OccupancyGrid, '/foql/local_map', self.on_local_map, LATCHED)
         self.create_subscription(LandmarkArray, '/slam/landmarks', self.on_landmarks, 10)
-        self.create_subscription(PoseStamped, '/goal_pose', self.on_goal, LATCHED)
         self.create_service(PlanPath, '/foql/plan', self.on_plan_request)
-        self.get_logger().info(f'algorithm {self.algorithm}, max {self.max_episodes} episodes, seed {self.seed}')
+        self.create_timer(WATCH_PERIOD_S, self.watch_goal)
+        self.get_logger().info(f'algorithm {self.settings.algorithm}, max {self.settings.max_episodes} episodes, '
+                               f'seed {self.settings.seed}')
 
+    def apply_settings(self, settings, changed):
+        self.settings = settings
+        if self.progress is not None:
+            self.progress.rules = settings.progress
+        self.get_logger().info(f'parameters changed ({", ".join(changed)}): they apply from the next plan')
+
+    def now_s(self):
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # --- inputs -----------------------------------------------------------------------------------------
     def on_pose(self, msg):
-        self.pose = np.array([msg.pose.pose.position.x, msg.pose.pose.position.y])
+        pose = msg.pose.pose
+        values = (pose.position.x, pose.position.y, yaw_of(pose.orientation))
+        if not all(math.isfinite(v) for v in values):
+            self.get_logger().warn(f'/slam/pose with a non-finite value {values} ignored', throttle_duration_sec=5.0)
+            return
+        self.pose = values
+        if self.progress is not None:
+            self.progress.update(values[:2], self.now_s())
 
-    def on_goal(self, msg):
-        self.goal = np.array([msg.pose.position.x, msg.pose.position.y])
-        if self.pending_alert is not None:
-            alert, self.pending_alert = self.pending_alert, None
-            self.on_alert(alert)
+    def on_map_to_odom(self, msg):
+        pose = msg.pose
+        values = (pose.position.x, pose.position.y, yaw_of(pose.orientation))
+        if all(math.isfinite(v) for v in values):
+            self.odom_in_map = values
+
+    def on_local_map(self, msg):
+        if msg.header.frame_id != 'map' or abs(msg.info.origin.orientation.z) > 1e-9:
+            self.get_logger().warn(f'/foql/local_map must be an axis-aligned grid in "map", got frame '
+                                   f'"{msg.header.frame_id}": ignored', throttle_duration_sec=5.0)
+            return
+        self.map_points = occupied_cell_centres(msg)
 
     def on_landmarks(self, msg):
         self.landmarks = np.array([[lm.position.x, lm.position.y] for lm in msg.landmarks]).reshape(-1, 2)
+        self.landmarks = self.landmarks[np.all(np.isfinite(self.landmarks), axis=1)]
 
+    # --- goals ------------------------------------------------------------------------------------------
+    def obstacle_distance(self, xy, extra_points=()):
+        points = np.vstack([self.map_points, np.asarray(extra_points, dtype=float).reshape(-1, 2)])
+        return float(np.hypot(*(points - xy).T).min()) if len(points) else math.inf
+
+    def on_goal_pose(self, msg):
+        p, q = msg.pose.position, msg.pose.orientation
+        try:
+            goal = goal_in_map(msg.header.frame_id, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w), self.pose, self.odom_in_map)
+            if same_goal(goal, self.goal, self.settings.goals):
+                self.get_logger().debug(f'goal ({goal[0]:.2f}, {goal[1]:.2f}) is the goal in force: kept as it is')
+                return
+            robot = None if self.pose is None else self.pose[:2]
+            check_goal(goal, robot, self.obstacle_distance(goal), self.settings.goals)
+        except GoalRejected as why:
+            kept = 'no goal in force' if self.goal is None else \
+                f'the goal in force ({self.goal[0]:.2f}, {self.goal[1]:.2f}) stays'
+            self.get_logger().error(f'goal rejected: {why}; {kept}')
+            self.publish_status(GoalStatus.REJECTED, msg, f'{why}; {kept}')
+            return
+        self.accept(goal)
+
+    def accept(self, goal):
+        stamp = self.get_clock().now()
+        if self.goal_stamp is not None and stamp <= self.goal_stamp:
+            stamp = self.goal_stamp + rclpy.duration.Duration(nanoseconds=1)  # identities strictly increase
+        cancelled = self.goal is not None and self.unreachable is None
+        self.goal, self.goal_stamp, self.unreachable = np.asarray(goal, dtype=float), stamp, None
+        self.blocked_since = None
+        self.progress = ProgressWatch(self.goal, self.settings.progress, self.now_s())
+        if self.pose is not None:
+            self.progress.update(self.pose[:2], self.now_s())
+        accepted = self.goal_message()
+        self.goal_publisher.publish(accepted)
+        self.path_publisher.publish(path_message(np.empty((0, 2)), stamp.to_msg()))
+        self.publish_status(GoalStatus.ACCEPTED, accepted, 'previous goal cancelled' if cancelled else '')
+        self.get_logger().info(f'goal ({goal[0]:.2f}, {goal[1]:.2f}) accepted'
+                               + ('; the plan for the previous goal is cancelled' if cancelled else ''))
+
+    def goal_message(self):
+        msg = PoseStamped()
+        msg.header.frame_id = 'map'
+        msg.header.stamp = self.goal_stamp.to_msg()
+        msg.pose.position.x, msg.pose.position.y = float(self.goal[0]), float(self.goal[1])
+        msg.pose.orientation.w = 1.0
+        return msg
+
+    def publish_status(self, status, goal, reason):
+        msg = GoalStatus(status=status, goal=goal, reason=reason)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = 'map'
+        self.status_publisher.publish(msg)
+
+    def give_up(self, reason):
+        """The goal in force cannot be reached: say why once, and hold the robot."""
+        if self.unreachable is not None:
+            return
+        self.unreachable = reason
+        self.get_logger().error(f'goal unreachable: {reason}')
+        self.publish_status(GoalStatus.UNREACHABLE, self.goal_message(), reason)
+
+    def watch_goal(self):
+        """The goal in danger for goal_blocked_timeout_s, or no progress: an honest end."""
+        if self.goal is None or self.unreachable is not None:
+            return
+        now = self.now_s()
+        distance = self.obstacle_distance(self.goal)
+        if distance <= self.settings.goals.safe_distance_m:
+            self.blocked_since = now if self.blocked_since is None else self.blocked_since
+            if now - self.blocked_since >= self.settings.goal_blocked_timeout_s:
+                self.give_up(f'the goal ({self.goal[0]:.2f}, {self.goal[1]:.2f}) lies {distance:.2f} m from a '
+                             f'known obstacle, inside the danger area (safe distance '
+                             f'{self.settings.goals.safe_distance_m:g} m)')
+                return
+        else:
+            self.blocked_since = None
+        if self.pose is not None and self.progress is not None:
+            verdict = self.progress.verdict(now)
+            if verdict:
+                self.give_up(verdict)
+
+    # --- plans ------------------------------------------------------------------------------------------
     def obstacle_points(self, alert_points, robot):
-        points = np.asarray(alert_points, dtype=float).reshape(-1, 2)
-        if self.use_landmarks and len(self.landmarks):
-            near = self.landmarks[np.hypot(*(self.landmarks - robot).T) <= self.landmark_radius]
+        settings = self.settings
+        near_map = self.map_points[np.hypot(*(self.map_points - robot).T) <= settings.map_radius_m]
+        points = np.vstack([np.asarray(alert_points, dtype=float).reshape(-1, 2), near_map])
+        if settings.use_landmarks and len(self.landmarks):
+            near = self.landmarks[np.hypot(*(self.landmarks - robot).T) <= settings.landmark_radius]
             points = np.vstack([points, near])
         return points
 
-    def run_plan(self, points, robot, goal, algorithm, stamp):
+    def run_plan(self, points, robot, goal, algorithm, stamp, seed):
         """plan() with this node's settings; returns (result, stats message)."""
-        result = plan(points, robot, goal, algorithm=algorithm, max_episodes=self.max_episodes,
-                      seed=self.seed + self.plans, config=self.config)
+        settings = self.settings
+        result = plan(points, robot, goal, algorithm=algorithm, max_episodes=settings.max_episodes,
+                      seed=seed, config=settings.planner)
         stats = LearningStats()
         stats.header.stamp = stamp
         stats.header.frame_id = 'map'
@@ -115,44 +337,65 @@ class FoqlPlannerNode(Node):
         return result, stats
 
     def on_alert(self, msg):
-        stamp = rclpy.time.Time.from_msg(msg.header.stamp)
+        stamp = Time.from_msg(msg.header.stamp)
         if not msg.triggered or (self.answered is not None and stamp <= self.answered):
             return  # the latched alert that the current path already answers
-        if self.goal is None:
-            self.get_logger().warn('obstacle alert before any goal on /goal_pose: planning when one arrives')
-            self.pending_alert = msg
+        if self.goal is None or stamp < self.goal_stamp:
+            # The monitor raises a fresh alert for the goal it follows once /foql/goal reaches it.
+            self.get_logger().info('obstacle alert raised before the goal in force was accepted: ignored')
             return
-        alert_robot = np.array([msg.robot_pose.position.x, msg.robot_pose.position.y])
-        robot = self.pose if self.pose is not None else alert_robot
-        points = self.obstacle_points([[p.x, p.y] for p in msg.obstacle_points], robot)
-        try:
-            result, stats = self.run_plan(points, robot, self.goal, self.algorithm, msg.header.stamp)
-        except ValueError as error:
-            self.get_logger().error(f'plan rejected its input: {error}; holding the robot')
-            self.path_publisher.publish(path_message(np.empty((0, 2)), msg.header.stamp))
+        if self.unreachable is not None:
             return
-        self.plans += 1
         self.answered = stamp
-        self.stats_publisher.publish(stats)
-        if not result.success:
-            self.get_logger().error(f'no safe path ({result.message}): holding the robot')
-            self.path_publisher.publish(path_message(np.empty((0, 2)), msg.header.stamp))
+        started = self.now_s()
+        try:
+            self.plan_for(msg)
+        finally:
+            if self.progress is not None:
+                self.progress.planned(self.now_s() - started)
+
+    def plan_for(self, alert):
+        alert_robot = np.array([alert.robot_pose.position.x, alert.robot_pose.position.y])
+        robot = np.asarray(self.pose[:2]) if self.pose is not None else alert_robot
+        points = self.obstacle_points([[p.x, p.y] for p in alert.obstacle_points], robot)
+        goal_distance = self.obstacle_distance(self.goal, points)
+        if goal_distance <= self.settings.goals.safe_distance_m:
+            self.give_up(f'the goal ({self.goal[0]:.2f}, {self.goal[1]:.2f}) lies {goal_distance:.2f} m from a '
+                         f'known obstacle, inside the danger area (safe distance '
+                         f'{self.settings.goals.safe_distance_m:g} m)')
             return
-        self.path_publisher.publish(path_message(result.path_xy, msg.header.stamp))
-        self.get_logger().info(
-            f'{result.algorithm}: {result.path_steps}-step path to ({result.target_xy[0]:.2f}, '
-            f'{result.target_xy[1]:.2f}) after {result.episodes_run} episodes '
-            f'(optimal from episode {result.episode_optimal}) in {result.planning_time_ms:.1f} ms'
-            + (f'; {result.message}' if result.message else ''))
+        for attempt in range(LEARNER_ATTEMPTS):
+            try:
+                result, stats = self.run_plan(points, robot, self.goal, self.settings.algorithm,
+                                              alert.header.stamp, self.settings.seed + self.plans)
+            except ValueError as error:
+                self.give_up(f'the planner refused its input: {error}')
+                return
+            self.plans += 1
+            self.stats_publisher.publish(stats)
+            if result.success:
+                self.path_publisher.publish(path_message(result.path_xy, alert.header.stamp))
+                self.get_logger().info(
+                    f'{result.algorithm}: {result.path_steps}-step path to ({result.target_xy[0]:.2f}, '
+                    f'{result.target_xy[1]:.2f}) after {result.episodes_run} episodes '
+                    f'(optimal from episode {result.episode_optimal}) in {result.planning_time_ms:.1f} ms'
+                    + (f'; {result.message}' if result.message else ''))
+                return
+            if result.unreachable:
+                self.give_up(f'no safe path: {result.message}')
+                return
+            self.get_logger().warn(f'attempt {attempt + 1} of {LEARNER_ATTEMPTS}: {result.message}')
+        self.give_up(f'the {self.settings.algorithm} learner found no safe path in {LEARNER_ATTEMPTS} attempts '
+                     f'(one exists on the board)')
 
     def on_plan_request(self, request, response):
-        algorithm = request.algorithm or self.algorithm
+        algorithm = request.algorithm or self.settings.algorithm
         robot = np.array([request.start.position.x, request.start.position.y])
         goal = np.array([request.goal.x, request.goal.y])
         points = np.array([[p.x, p.y] for p in request.obstacles]).reshape(-1, 2)
         stamp = self.get_clock().now().to_msg()
         try:
-            result, stats = self.run_plan(points, robot, goal, algorithm, stamp)
+            result, stats = self.run_plan(points, robot, goal, algorithm, stamp, self.settings.seed)
         except ValueError as error:
             response.success = False
             response.message = str(error)
