@@ -1,9 +1,13 @@
-"""fpi_controller in a real rclpy graph: a fake pose publisher, /cmd_vel, the watchdog, bad parameters."""
+"""fpi_controller in a real rclpy graph: the goal in force, paths by stamp, alerts, unreachable goals, bad input,
+the watchdog, runtime parameters, shutdown."""
+import math
+import signal
 import subprocess
 import sys
 
+import pytest
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
-from nao_foql_msgs.msg import TrackingError
+from nao_foql_msgs.msg import GoalStatus, ObstacleAlert, TrackingError
 from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -11,67 +15,209 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 MODULE = 'nao_fpi_controller.fpi_controller_node'
 
 
-def pose_message(graph, x, y):
-    msg = PoseWithCovarianceStamped()
-    msg.header.frame_id = 'map'
-    msg.header.stamp = graph.node.get_clock().now().to_msg()
-    msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
-    msg.pose.pose.orientation.w = 1.0
-    return msg
+class Controller:
+    """The controller under test, fed by the probe as the planner and FastSLAM would."""
+
+    def __init__(self, graph, *args):
+        self.graph = graph
+        self.process = graph.start_module('fpi_controller', MODULE, *args)
+        node = graph.node
+        self.goals = node.create_publisher(PoseStamped, '/foql/goal', LATCHED)
+        self.paths = node.create_publisher(Path, '/foql/path', LATCHED)
+        self.alerts = node.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
+        self.statuses = node.create_publisher(GoalStatus, '/foql/goal_status', LATCHED)
+        self.poses = node.create_publisher(PoseWithCovarianceStamped, '/slam/pose', 10)
+        self.pose = (0.0, 0.0, 0.0)
+        self.pose_timer = node.create_timer(0.05, self.publish_pose)
+        self.commands = graph.subscribe('/cmd_vel_nav', Twist)
+        self.errors = graph.subscribe('/fpi/error', TrackingError)
+        for publisher, topic in ((self.goals, '/foql/goal'), (self.paths, '/foql/path'),
+                                 (self.alerts, '/foql/alert'), (self.statuses, '/foql/goal_status')):
+            graph.spin_until(lambda p=publisher: p.get_subscription_count() > 0, 30.0, f'the controller on {topic}')
+
+    def now(self):
+        return self.graph.node.get_clock().now().to_msg()
+
+    def publish_pose(self):
+        msg = PoseWithCovarianceStamped()
+        msg.header.frame_id = 'map'
+        msg.header.stamp = self.now()
+        x, y, yaw = self.pose
+        msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+        msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        self.poses.publish(msg)
+
+    def send_goal(self, x, y, frame='map'):
+        goal = PoseStamped()
+        goal.header.frame_id = frame
+        goal.header.stamp = self.now()
+        goal.pose.position.x, goal.pose.position.y = x, y
+        goal.pose.orientation.w = 1.0
+        self.goals.publish(goal)
+        return goal
+
+    def send_path(self, points, stamp=None):
+        path = Path()
+        path.header.frame_id = 'map'
+        path.header.stamp = stamp or self.now()
+        for x, y in points:
+            pose = PoseStamped()
+            pose.header = path.header
+            pose.pose.position.x, pose.pose.position.y = float(x), float(y)
+            pose.pose.orientation.w = 1.0
+            path.poses.append(pose)
+        self.paths.publish(path)
+        return path
+
+    def send_alert(self, stamp=None):
+        alert = ObstacleAlert(triggered=True, d_ro=0.35)
+        alert.header.frame_id = 'map'
+        alert.header.stamp = stamp or self.now()
+        self.alerts.publish(alert)
+        return alert
+
+    def wait_for_command(self, predicate, what, timeout=20.0):
+        self.commands.clear()
+        self.graph.spin_until(lambda: any(predicate(c) for c in self.commands), timeout, what)
+
+    def standing(self, count=5, timeout=20.0):
+        """Whether the next `count` commands are all zero."""
+        self.commands.clear()
+        self.graph.spin_until(lambda: len(self.commands) >= count, timeout, f'{count} commands')
+        return all(is_zero(c) for c in self.commands[:count])
+
+    def wait_until_standing(self, count=3, timeout=20.0):
+        self.commands.clear()
+        self.graph.spin_until(lambda: len(self.commands) >= count and all(is_zero(c) for c in self.commands[-count:]),
+                              timeout, f'{count} zero commands in a row')
+
+    def log(self):
+        return self.process.log_tail(200)
 
 
-def publish_goal(graph, x, y):
-    publisher = graph.node.create_publisher(PoseStamped, '/goal_pose', LATCHED)
-    goal = PoseStamped()
-    goal.header.frame_id = 'map'
-    goal.pose.position.x, goal.pose.position.y = x, y
-    goal.pose.orientation.w = 1.0
-    publisher.publish(goal)
-    return publisher
+def forward(c):
+    return c.linear.x > 0.05
 
 
-def test_drives_toward_the_goal_then_watchdog_stops_it(ros_graph):
-    ros_graph.start_module('fpi_controller', MODULE)
-    publish_goal(ros_graph, 2.0, 0.0)
-    poses = ros_graph.node.create_publisher(PoseWithCovarianceStamped, '/slam/pose', 10)
-    pose_timer = ros_graph.node.create_timer(0.1, lambda: poses.publish(pose_message(ros_graph, 0.0, 0.0)))
-    commands = ros_graph.subscribe('/cmd_vel', Twist)
-    errors = ros_graph.subscribe('/fpi/error', TrackingError)
-    ros_graph.spin_until(lambda: any(c.linear.x > 0.05 for c in commands), 30.0, 'a forward /cmd_vel')
-    moving = next(c for c in commands if c.linear.x > 0.05)
+def is_zero(c):
+    return c.linear.x == 0.0 and c.linear.y == 0.0 and c.angular.z == 0.0
+
+
+@pytest.fixture
+def controller(ros_graph):
+    return Controller(ros_graph)
+
+
+def test_drives_toward_the_goal_in_force_then_watchdog_stops_it(controller, ros_graph):
+    controller.send_goal(2.0, 0.0)
+    controller.wait_for_command(forward, 'a forward /cmd_vel_nav')
+    moving = next(c for c in controller.commands if forward(c))
     assert abs(moving.linear.y) < 1e-6 and abs(moving.angular.z) < 1e-6  # goal straight ahead
-    ros_graph.spin_until(lambda: errors, 10.0, '/fpi/error')
-    assert errors[-1].header.frame_id == 'base_link'
-    assert errors[-1].longitudinal_error > 0.0 and not errors[-1].goal_reached
-
-    ros_graph.node.destroy_timer(pose_timer)  # the pose goes stale
-    commands.clear()
-    ros_graph.spin_until(lambda: len(commands) >= 3 and all(c.linear.x == 0.0 for c in commands[-3:]),
-                         10.0, 'zero /cmd_vel after the pose went stale')
-    process = ros_graph.processes[0]
-    ros_graph.spin_until(lambda: 'stale' in process.log_tail(), 10.0, 'the watchdog saying why')
+    ros_graph.spin_until(lambda: controller.errors, 10.0, '/fpi/error')
+    error = controller.errors[-1]
+    assert error.header.frame_id == 'base_link' and error.longitudinal_error > 0.0 and not error.goal_reached
+    assert (error.goal.x, error.goal.y) == (2.0, 0.0)
+    ros_graph.node.destroy_timer(controller.pose_timer)  # the pose goes stale
+    controller.wait_until_standing()
+    ros_graph.spin_until(lambda: 'stale' in controller.log(), 10.0, 'the watchdog saying why')
 
 
-def test_empty_path_holds_the_robot(ros_graph):
-    ros_graph.start_module('fpi_controller', MODULE)
-    publish_goal(ros_graph, 2.0, 0.0)
-    poses = ros_graph.node.create_publisher(PoseWithCovarianceStamped, '/slam/pose', 10)
-    ros_graph.node.create_timer(0.1, lambda: poses.publish(pose_message(ros_graph, 0.0, 0.0)))
-    commands = ros_graph.subscribe('/cmd_vel', Twist)
-    ros_graph.spin_until(lambda: any(c.linear.x > 0.05 for c in commands), 30.0, 'a forward /cmd_vel')
-    paths = ros_graph.node.create_publisher(Path, '/foql/path', LATCHED)
-    empty = Path()
-    empty.header.frame_id = 'map'
-    paths.publish(empty)
-    process = ros_graph.processes[0]
-    ros_graph.spin_until(lambda: 'holding still' in process.log_tail(), 10.0, 'the hold message')
-    commands.clear()
-    ros_graph.spin_until(lambda: len(commands) >= 5, 10.0, 'commands after the hold')
-    assert all(c.linear.x == 0.0 and c.linear.y == 0.0 and c.angular.z == 0.0 for c in commands)
+def test_an_empty_path_for_the_goal_means_the_straight_line(controller, ros_graph):
+    goal = controller.send_goal(2.0, 0.0)
+    controller.send_path([], stamp=goal.header.stamp)
+    controller.wait_for_command(forward, 'walking on after the empty path')
+    assert 'holding' not in controller.log()
+
+
+def test_an_alert_makes_it_stand_until_the_plan_then_it_follows_the_plan(controller, ros_graph):
+    controller.send_goal(2.0, 0.0)
+    controller.wait_for_command(forward, 'a forward command')
+    alert = controller.send_alert()
+    ros_graph.spin_until(lambda: 'standing until the plan arrives' in controller.log(), 10.0, 'the alert')
+    assert controller.standing()
+    controller.send_path([(0.0, 0.1 * k) for k in range(6)], stamp=alert.header.stamp)  # a path to the left
+    controller.wait_for_command(lambda c: c.linear.y > 0.01 or c.angular.z > 0.05, 'a command to the left')
+
+
+def test_a_new_goal_drops_the_avoidance_path_at_once(controller, ros_graph):
+    goal = controller.send_goal(2.0, 0.0)
+    controller.send_path([(0.0, 0.1 * k) for k in range(6)], stamp=goal.header.stamp)
+    controller.wait_for_command(lambda c: c.linear.y > 0.01 or c.angular.z > 0.05, 'the avoidance path (left)')
+    controller.send_goal(0.0, -2.0)  # to the right: the avoidance path to the left no longer matters
+    ros_graph.spin_until(lambda: 'new goal (0.00, -2.00)' in controller.log(), 10.0, 'the new goal taken')
+    controller.commands.clear()
+    ros_graph.spin_until(lambda: len(controller.commands) >= 10, 10.0, '10 commands')
+    assert not any(c.linear.y > 0.005 or c.angular.z > 0.01 for c in controller.commands), 'still going left'
+    assert any(c.linear.y < -0.01 or c.angular.z < -0.05 for c in controller.commands)
+    ros_graph.spin_until(lambda: controller.errors and controller.errors[-1].goal.y == -2.0, 10.0, 'the new goal')
+
+
+def test_paths_and_alerts_stamped_before_the_goal_are_ignored(controller, ros_graph):
+    old = controller.now()
+    controller.send_goal(2.0, 0.0)
+    controller.wait_for_command(forward, 'a forward command')
+    controller.send_alert(stamp=old)
+    controller.send_path([(0.0, 0.1 * k) for k in range(6)], stamp=old)
+    controller.wait_for_command(forward, 'still walking straight ahead')
+    assert 'standing until' not in controller.log() and 'tracking an avoidance path' not in controller.log()
+    assert all(abs(c.linear.y) < 1e-6 for c in controller.commands)
+
+
+def test_an_unreachable_goal_holds_the_robot_until_a_new_goal(controller, ros_graph):
+    goal = controller.send_goal(2.0, 0.0)
+    controller.wait_for_command(forward, 'a forward command')
+    status = GoalStatus(status=GoalStatus.UNREACHABLE, goal=goal, reason='no safe path: test')
+    controller.statuses.publish(status)
+    ros_graph.spin_until(lambda: 'the goal is unreachable' in controller.log(), 10.0, 'the hold')
+    assert controller.standing()
+    controller.send_path([(0.0, 0.1 * k) for k in range(6)], stamp=controller.now())  # a late path changes nothing
+    assert controller.standing()
+    controller.send_goal(1.0, 0.0)
+    controller.wait_for_command(forward, 'walking to the new goal')
+
+
+@pytest.mark.parametrize('x, frame', [(math.nan, 'map'), (2.0, 'odom')])
+def test_a_bad_goal_in_force_is_ignored_with_a_log_line(controller, ros_graph, x, frame):
+    controller.send_goal(2.0, 0.0)
+    controller.wait_for_command(forward, 'a forward command')
+    controller.send_goal(x, 1.0, frame)
+    ros_graph.spin_until(lambda: 'the goal in force stays' in controller.log(), 10.0, 'the refusal')
+    controller.wait_for_command(forward, 'still walking to (2, 0)')
+    assert abs(controller.errors[-1].goal.y) < 1e-9
+
+
+def test_a_goal_a_billion_metres_away_neither_allocates_nor_crashes(controller, ros_graph):
+    controller.send_goal(1e9, 0.0)
+    ros_graph.spin_until(lambda: 'refused (a typo, not a walk)' in controller.log(), 20.0, 'the refusal')
+    assert controller.standing()
+    assert controller.process.running()
+
+
+def test_runtime_parameters_are_validated_and_applied(controller, ros_graph):
+    for name, value in (('kp_longitudinal', -5.0), ('kp_longitudinal', 2.5), ('walking_speed_mps', 0.0)):
+        assert not ros_graph.set_parameters('fpi_controller', **{name: value})[0].successful
+    refused = ros_graph.set_parameters('fpi_controller', kp_heading=2.0)[0]
+    assert not refused.successful and 'kp_heading' in refused.reason
+    assert ros_graph.get_parameters('fpi_controller', 'kp_longitudinal', 'kp_heading') == \
+        {'kp_longitudinal': 0.9, 'kp_heading': 0.9}
+    assert not ros_graph.set_parameters('fpi_controller', rate_hz=20.0)[0].successful  # read-only
+    assert ros_graph.set_parameters('fpi_controller', walking_speed_mps=0.03, max_forward_mps=0.04)[0].successful
+    controller.send_goal(2.0, 0.0)
+    controller.wait_for_command(lambda c: c.linear.x > 0.01, 'walking')
+    assert max(c.linear.x for c in controller.commands) <= 0.04 + 1e-9
+    ros_graph.spin_until(lambda: 'parameters changed' in controller.log(), 10.0, 'the change logged')
 
 
 def test_refuses_to_start_with_a_gain_outside_the_range(ros_graph):
-    result = subprocess.run([sys.executable, '-m', MODULE, '--ros-args', '-p', 'kp_lateral:=2.5'],
-                            capture_output=True, text=True, timeout=60, env=ros_graph.env)
+    result = subprocess.run([sys.executable, '-m', MODULE, '--ros-args', '-p', 'kp_lateral:=1.5',
+                             '-p', 'ki_lateral:=2.0'], capture_output=True, text=True, timeout=60, env=ros_graph.env)
     assert result.returncode == 2
-    assert 'kp_lateral' in result.stderr and '2.5' in result.stderr
+    assert 'ki_lateral' in result.stderr
+
+
+def test_sigint_exits_cleanly(controller, ros_graph):
+    controller.send_goal(2.0, 0.0)
+    controller.wait_for_command(forward, 'a forward command')
+    controller.process.popen.send_signal(signal.SIGINT)
+    assert ros_graph.wait_for_exit(controller.process, 20.0) == 0
+    assert 'Traceback' not in controller.log() and 'terminate called' not in controller.log()

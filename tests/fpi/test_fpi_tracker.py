@@ -8,8 +8,8 @@ import pytest
 
 from nao_fpi_controller.controller import AxisGains
 from nao_fpi_controller.limits import NAO_WALK_LIMITS
-from nao_fpi_controller.tracker import (DesiredTrajectory, PathTracker, TrackerConfig, straight_line_path,
-                                        validate_path, wrap_angle)
+from nao_fpi_controller.tracker import (MAX_LINE_LENGTH_M, DesiredTrajectory, PathTracker, TrackerConfig,
+                                        straight_line_path, validate_path, wrap_angle)
 
 SCRIPT = Path(__file__).resolve().parents[2] / 'scripts' / 'fpi_noise.py'
 
@@ -184,3 +184,25 @@ def test_p_controller_anchor_needs_no_integral():
     tracker.set_path(straight_line_path((0, 0), (0.5, 0)), 0.0)
     pose, commands = drive(tracker, (0.0, 0.05, 0.0), seconds=20.0)
     assert commands[-1].goal_reached
+
+
+def test_a_straight_line_longer_than_the_limit_is_refused_not_allocated():
+    straight_line_path((0.0, 0.0), (MAX_LINE_LENGTH_M, 0.0))
+    with pytest.raises(ValueError, match='refused'):
+        straight_line_path((0.0, 0.0), (MAX_LINE_LENGTH_M + 0.01, 0.0))
+    with pytest.raises(ValueError, match='refused'):
+        straight_line_path((0.0, 0.0), (1e9, 0.0))
+
+
+def test_reconfigure_keeps_the_path_and_the_progress_along_it():
+    tracker = PathTracker()
+    tracker.set_path(straight_line_path((0.0, 0.0), (2.0, 0.0)), 0.0)
+    pose = np.zeros(3)
+    for step in range(1, 11):
+        command = tracker.update(pose, step * 0.1)
+        pose = pose + 0.1 * command.velocity
+    before = tracker.update(pose, 1.1).desired_pose
+    tracker.reconfigure(TrackerConfig(walking_speed_mps=0.05))
+    after = tracker.update(pose, 1.2).desired_pose
+    assert tracker.has_path
+    assert after[0] == pytest.approx(before[0] + 0.05 * 0.1, abs=1e-9)  # on from where it was, at the new speed

@@ -1,32 +1,42 @@
-"""ROS node `fpi_controller`: tracks /foql/path (or the straight line to /goal_pose) on /cmd_vel.
+"""ROS node `fpi_controller`: tracks /foql/path (or the straight line to the goal) on /cmd_vel_nav.
 
-The desired trajectory is the avoidance path followed by the straight line from
-its end to the goal, so `goal_reached` always means the mission goal. Without
-an avoidance path the robot tracks the straight line from where it is to the
-goal (paper Fig. 15). After an obstacle alert the robot stands until the
-plan arrives, so it does not walk on toward the obstacle while the planner
-learns. An empty path is the planner's "hold" (a failed plan):
-the robot stands still until a new path or goal arrives. If /slam/pose is older
-than `pose_timeout`, the command is zero and the node says why.
+The goal is the one in force on /foql/goal (foql_planner validates /goal_pose
+and publishes what it accepts there; its stamp identifies it). The desired
+trajectory is the avoidance path followed by the straight line from its end to
+the goal, so `goal_reached` always means the mission goal; without an avoidance
+path the robot tracks the straight line from where it is to the goal (paper
+Fig. 15). A new goal drops the avoidance path at once and the robot walks from
+where it stands; paths, alerts and statuses stamped before the goal in force
+belong to an older goal and are ignored. After an obstacle alert the robot
+stands until the plan arrives. An empty path means "no avoidance path": the
+straight line. The robot stands while the goal is unreachable
+(/foql/goal_status) and while /slam/pose is older than `pose_timeout`.
+
+The command goes to /cmd_vel_nav, not to the robot: the safety stop
+(nao_safety) republishes it on /cmd_vel or stops the robot.
 """
 import math
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
-from nao_foql_msgs.msg import ObstacleAlert, TrackingError
+from nao_foql_msgs.msg import GoalStatus, ObstacleAlert, TrackingError
 from nav_msgs.msg import Path
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
 
-from nao_fpi_controller.controller import AXES, PAPER_GAINS, AxisGains, check_node_parameter
+from nao_fpi_controller import parameters
+from nao_fpi_controller.controller import AXES, NODE_PARAMETER_RANGE, PAPER_GAINS, AxisGains, check_node_parameter
 from nao_fpi_controller.limits import WalkLimits
 from nao_fpi_controller.tracker import PathTracker, TrackerConfig, straight_line_path
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LIMIT_NAMES = ('max_forward_mps', 'max_backward_mps', 'max_lateral_mps', 'max_yaw_rate_rps')
 
 
 def yaw_of(q):
@@ -37,101 +47,178 @@ def quaternion_z_w(yaw):
     return math.sin(yaw / 2.0), math.cos(yaw / 2.0)
 
 
+def _specs():
+    defaults, limits = TrackerConfig(), WalkLimits()
+    low, high = NODE_PARAMETER_RANGE
+    specs = [
+        parameters.Spec('cmd_vel_topic', '/cmd_vel_nav', 'where the command goes (the safety stop reads it)'),
+        parameters.Spec('rate_hz', defaults.rate_hz, 'control rate; the GL sample time is 1 / rate_hz [Hz]',
+                        low=0.1, high=1000.0),
+        parameters.Spec('memory_s', defaults.memory_s, 'Grunwald-Letnikov short memory [s]', low=0.01, high=3600.0),
+        parameters.Spec('walking_speed_mps', defaults.walking_speed_mps, 'speed of the desired pose along the path '
+                        '(clamped to max_forward_mps) [m/s]', runtime=True, low=0.001, high=10.0),
+        parameters.Spec('goal_tolerance_m', defaults.goal_tolerance_m, 'goal reached within this distance [m]',
+                        runtime=True, low=0.001, high=10.0),
+        parameters.Spec('max_lead_m', defaults.max_lead_m, 'the desired pose waits when the robot is this far '
+                        'behind [m]', runtime=True, low=0.001, high=100.0),
+        parameters.Spec('max_heading_lag_rad', defaults.max_heading_lag_rad, 'or when its heading lags by more '
+                        'than this [rad]', runtime=True, low=0.001, high=math.pi),
+        parameters.Spec('pose_timeout', 0.5, '/slam/pose older than this: zero velocity [s]', runtime=True,
+                        low=0.001, high=60.0),
+    ]
+    for axis in AXES:
+        for term in ('kp', 'ki', 'alpha'):
+            specs.append(parameters.Spec(f'{term}_{axis}', getattr(PAPER_GAINS, term),
+                                         f'Eq. 9 {term} of the {axis} axis, in ({low:g}, {high:g})', runtime=True,
+                                         low=low, high=high))
+    for name in LIMIT_NAMES:
+        specs.append(parameters.Spec(name, getattr(limits, name), 'NAO walking limit (limits.py)', runtime=True,
+                                     low=0.001, high=10.0))
+    return specs
+
+
+SPECS = _specs()
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything the node's parameters set, validated as a whole (at start and on every change)."""
+    cmd_vel_topic: str
+    tracker: TrackerConfig
+    pose_timeout_s: float
+
+    @classmethod
+    def from_values(cls, values):
+        gains = tuple(AxisGains(**{term: check_node_parameter(f'{term}_{axis}', values[f'{term}_{axis}'])
+                                   for term in ('kp', 'ki', 'alpha')}) for axis in AXES)
+        limits = WalkLimits(**{name: values[name] for name in LIMIT_NAMES})
+        tracker = TrackerConfig(rate_hz=values['rate_hz'], walking_speed_mps=values['walking_speed_mps'],
+                                goal_tolerance_m=values['goal_tolerance_m'], memory_s=values['memory_s'],
+                                max_lead_m=values['max_lead_m'], max_heading_lag_rad=values['max_heading_lag_rad'],
+                                gains=gains, limits=limits)
+        timeout = values['pose_timeout']
+        if isinstance(timeout, bool) or not (isinstance(timeout, (int, float)) and math.isfinite(timeout)
+                                             and timeout > 0.0):
+            raise ValueError(f'pose_timeout must be a number > 0 s, got {timeout!r}')
+        return cls(cmd_vel_topic=values['cmd_vel_topic'], tracker=tracker, pose_timeout_s=float(timeout))
+
+
 class FpiControllerNode(Node):
     def __init__(self):
         super().__init__('fpi_controller')
-        gains = []
-        for axis in AXES:
-            values = {term: check_node_parameter(
-                f'{term}_{axis}', self.declare_parameter(f'{term}_{axis}', getattr(PAPER_GAINS, term)).value)
-                for term in ('kp', 'ki', 'alpha')}
-            gains.append(AxisGains(**values))
-        defaults = TrackerConfig()
-        limit_defaults = WalkLimits()
-        limits = WalkLimits(**{name: self.declare_parameter(name, getattr(limit_defaults, name)).value
-                               for name in ('max_forward_mps', 'max_backward_mps', 'max_lateral_mps',
-                                            'max_yaw_rate_rps')})
-        self.config = TrackerConfig(
-            rate_hz=self.declare_parameter('rate_hz', defaults.rate_hz).value,
-            walking_speed_mps=self.declare_parameter('walking_speed_mps', defaults.walking_speed_mps).value,
-            goal_tolerance_m=self.declare_parameter('goal_tolerance_m', defaults.goal_tolerance_m).value,
-            memory_s=self.declare_parameter('memory_s', defaults.memory_s).value,
-            max_lead_m=self.declare_parameter('max_lead_m', defaults.max_lead_m).value,
-            max_heading_lag_rad=self.declare_parameter('max_heading_lag_rad', defaults.max_heading_lag_rad).value,
-            gains=tuple(gains), limits=limits)
-        timeout = self.declare_parameter('pose_timeout', 0.5).value
-        if not (isinstance(timeout, (int, float)) and timeout > 0.0):
-            raise ValueError(f'pose_timeout must be a number > 0 s, got {timeout!r}')
-        self.pose_timeout = Duration(seconds=timeout)
-        self.tracker = PathTracker(self.config)
+        self.settings = Settings.from_values(parameters.declare(self, SPECS))
+        parameters.watch(self, SPECS, Settings.from_values, self.apply_settings)
+        self.tracker = PathTracker(self.settings.tracker)
         self.pose = None
         self.pose_stamp = None
         self.goal = None
+        self.goal_stamp = None      # identity of the goal in force (the planner's acceptance time)
         self.avoidance_path = None
-        self.holding = None  # reason the robot holds still, or None
+        self.path_stamp = None      # stamp of the last path (the planner stamps it with its alert's stamp)
+        self.holding = None         # reason the robot holds still, or None
+        self.unreachable = False    # the planner gave up on the goal in force: stand until a new goal
         self.awaiting_plan = False  # an obstacle alert was raised and its path has not arrived yet
-        self.path_stamp = None  # stamp of the last path (the planner stamps it with its alert's stamp)
-        self.cmd_publisher = self.create_publisher(Twist, '/cmd_vel', 10)
+        self.early = {}             # the newest alert and path not (yet) for the goal in force: they may
+                                    # overtake /foql/goal on the way here, so they are looked at again
+        self.cmd_publisher = self.create_publisher(Twist, self.settings.cmd_vel_topic, 10)
         self.error_publisher = self.create_publisher(TrackingError, '/fpi/error', 10)
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
         self.create_subscription(Path, '/foql/path', self.on_path, LATCHED)
-        self.create_subscription(PoseStamped, '/goal_pose', self.on_goal, LATCHED)
+        self.create_subscription(PoseStamped, '/foql/goal', self.on_goal, LATCHED)
+        self.create_subscription(GoalStatus, '/foql/goal_status', self.on_goal_status, LATCHED)
         self.create_subscription(ObstacleAlert, '/foql/alert', self.on_alert, LATCHED)
-        self.create_timer(1.0 / self.config.rate_hz, self.on_timer)
+        self.create_timer(1.0 / self.settings.tracker.rate_hz, self.on_timer)
+
+    def apply_settings(self, settings, changed):
+        self.settings = settings
+        self.tracker.reconfigure(settings.tracker)
+        self.get_logger().info(f'parameters changed ({", ".join(changed)}): applied from the next control step')
 
     def now_s(self):
         return self.get_clock().now().nanoseconds * 1e-9
 
+    def for_goal_in_force(self, stamp):
+        """Whether a message stamped `stamp` belongs to the goal in force (not to an older one)."""
+        return self.goal_stamp is not None and stamp >= self.goal_stamp
+
     def on_pose(self, msg):
         pose = msg.pose.pose
-        self.pose = np.array([pose.position.x, pose.position.y, yaw_of(pose.orientation)])
-        stamp = rclpy.time.Time.from_msg(msg.header.stamp)
+        values = np.array([pose.position.x, pose.position.y, yaw_of(pose.orientation)])
+        if not np.all(np.isfinite(values)):
+            self.get_logger().warn(f'/slam/pose with a non-finite value {values.tolist()} ignored',
+                                   throttle_duration_sec=5.0)
+            return
+        stamp = Time.from_msg(msg.header.stamp)
         if self.pose_stamp is not None and stamp < self.pose_stamp:
             self.get_logger().warn('pose time went backwards (simulator reset?): restarting the trajectory')
+            self.pose, self.pose_stamp = values, stamp
             self.restart_trajectory()
-        self.pose_stamp = stamp
+            return
+        self.pose, self.pose_stamp = values, stamp
         if self.goal is not None and not self.tracker.has_path and self.holding is None:
             self.restart_trajectory()
 
     def on_goal(self, msg):
-        if msg.header.frame_id not in ('', 'map'):
-            self.get_logger().error(f'/goal_pose must be in frame "map", got "{msg.header.frame_id}": ignored')
+        goal = np.array([msg.pose.position.x, msg.pose.position.y])
+        if msg.header.frame_id != 'map' or not np.all(np.isfinite(goal)):
+            self.get_logger().error(f'/foql/goal must be finite and in frame "map", got ({goal[0]}, {goal[1]}) '
+                                    f'in "{msg.header.frame_id}": ignored, the goal in force stays')
             return
-        self.goal = np.array([msg.pose.position.x, msg.pose.position.y])
-        self.avoidance_path = None
-        self.holding = None
-        self.get_logger().info(f'new goal ({self.goal[0]:.2f}, {self.goal[1]:.2f})')
+        self.goal, self.goal_stamp = goal, Time.from_msg(msg.header.stamp)
+        self.avoidance_path, self.holding, self.awaiting_plan, self.unreachable = None, None, False, False
+        self.get_logger().info(f'new goal ({goal[0]:.2f}, {goal[1]:.2f}): walking toward it from here')
         self.restart_trajectory()
+        early, self.early = self.early, {}
+        for handler, message in ((self.on_path, early.get('path')), (self.on_alert, early.get('alert'))):
+            if message is not None:
+                handler(message)
+
+    def on_goal_status(self, msg):
+        if msg.status == GoalStatus.UNREACHABLE and self.goal is not None \
+                and self.for_goal_in_force(Time.from_msg(msg.goal.header.stamp)):
+            self.unreachable = True
+            self.hold(f'the goal is unreachable ({msg.reason})')
 
     def on_alert(self, msg):
-        stamp = rclpy.time.Time.from_msg(msg.header.stamp)
+        stamp = Time.from_msg(msg.header.stamp)
+        if not self.for_goal_in_force(stamp):
+            self.early['alert'] = msg
+            return
         if msg.triggered and (self.path_stamp is None or stamp > self.path_stamp):
             self.awaiting_plan = True
             self.get_logger().info(f'obstacle alert (d_ro={msg.d_ro:.2f} m): standing until the plan arrives')
 
     def on_path(self, msg):
-        self.awaiting_plan = False
-        self.path_stamp = rclpy.time.Time.from_msg(msg.header.stamp)
-        if msg.header.frame_id not in ('', 'map'):
+        stamp = Time.from_msg(msg.header.stamp)
+        if not self.for_goal_in_force(stamp):
+            self.early['path'] = msg
+            return
+        if self.unreachable or (self.path_stamp is not None and stamp < self.path_stamp):
+            return  # an older plan arriving late, or a goal given up
+        if msg.header.frame_id != 'map':
             self.hold(f'/foql/path must be in frame "map", got "{msg.header.frame_id}"')
             return
         points = np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses]).reshape(-1, 2)
-        if len(points) == 0:
-            self.hold('the planner sent an empty path (no safe path)')
+        if not np.all(np.isfinite(points)):
+            self.hold('/foql/path has a non-finite waypoint')
             return
-        self.avoidance_path = points
+        self.awaiting_plan = False
+        self.path_stamp = stamp
+        self.avoidance_path = points if len(points) else None
         self.holding = None
-        self.get_logger().info(f'tracking an avoidance path of {len(points)} waypoints')
+        if len(points):
+            self.get_logger().info(f'tracking an avoidance path of {len(points)} waypoints')
         self.restart_trajectory()
 
     def hold(self, reason):
+        if self.holding != reason:
+            self.get_logger().warn(f'holding still: {reason}')
         self.holding = reason
         self.tracker.clear()
-        self.get_logger().warn(f'holding still: {reason}')
 
     def restart_trajectory(self):
         """Track the avoidance path (if any) then the straight line to the goal, from now."""
-        if self.goal is None or self.pose is None:
+        if self.goal is None or self.pose is None or self.holding is not None:
             return
         try:
             if self.avoidance_path is not None:
@@ -141,7 +228,7 @@ class FpiControllerNode(Node):
                 points = straight_line_path(self.pose, self.goal)
             self.tracker.set_path(points, self.now_s())
         except ValueError as error:
-            if np.hypot(*(self.goal - self.pose[:2])) <= self.config.goal_tolerance_m:
+            if np.hypot(*(self.goal - self.pose[:2])) <= self.settings.tracker.goal_tolerance_m:
                 self.tracker.clear()
                 return
             self.hold(f'path rejected: {error}')
@@ -153,9 +240,9 @@ class FpiControllerNode(Node):
             self.cmd_publisher.publish(stop)
             return
         age = self.get_clock().now() - self.pose_stamp
-        if age > self.pose_timeout:
+        if age > Duration(seconds=self.settings.pose_timeout_s):
             self.get_logger().warn(f'/slam/pose is stale ({age.nanoseconds * 1e-9:.2f} s > '
-                                   f'{self.pose_timeout.nanoseconds * 1e-9:.2f} s): zero velocity',
+                                   f'{self.settings.pose_timeout_s:.2f} s): zero velocity',
                                    throttle_duration_sec=2.0)
             self.cmd_publisher.publish(stop)
             return
@@ -190,6 +277,7 @@ class FpiControllerNode(Node):
         msg.correction.angular.z = float(correction[2])
         msg.command = twist
         msg.goal_reached = command.goal_reached
+        msg.goal.x, msg.goal.y = float(self.goal[0]), float(self.goal[1])
         return msg
 
 

@@ -27,6 +27,8 @@ DEFAULT_RATE_HZ = 1.0 / DEFAULT_SAMPLE_TIME_S
 DEFAULT_GOAL_TOLERANCE_M = 0.05
 DEFAULT_MAX_LEAD_M = 0.15
 DEFAULT_MAX_HEADING_LAG_RAD = 0.35
+MAX_LINE_LENGTH_M = 1000.0
+"""Longest straight line the tracker lays out (10^4 waypoints): a goal 1e9 m away must not allocate gigabytes."""
 
 
 def wrap_angle(angle):
@@ -80,6 +82,9 @@ def straight_line_path(start, goal, spacing: float = PATH_SPACING_M) -> np.ndarr
     distance = float(np.hypot(*(goal_xy - start_xy)))
     if distance < 1e-9:
         raise ValueError(f'start {start_xy.tolist()} and goal {goal_xy.tolist()} coincide: no line to follow')
+    if distance > MAX_LINE_LENGTH_M:
+        raise ValueError(f'the line from {start_xy.tolist()} to {goal_xy.tolist()} is {distance:.3g} m long, '
+                         f'more than {MAX_LINE_LENGTH_M:g} m: refused (a typo, not a walk)')
     segments = int(np.ceil(distance / spacing - 1e-9))
     fractions = np.linspace(0.0, 1.0, segments + 1)[:, None]
     return start_xy + fractions * (goal_xy - start_xy)
@@ -208,15 +213,22 @@ class PathTracker:
     """Follows one path at a time; call set_path when a path arrives, update at the control rate."""
 
     def __init__(self, config: TrackerConfig = TrackerConfig()):
+        self.trajectory = None
+        self._progress = 0.0
+        self._last_time = None
+        self._goal_reached = False
+        self.reconfigure(config)
+
+    def reconfigure(self, config: TrackerConfig) -> None:
+        """Gains, limits and speed from now on: the path and the progress along it are kept, the PI^alpha
+        memory restarts (its history was summed with the old gains)."""
         self.config = config
         self.speed = config.limits.clamp_walking_speed(config.walking_speed_mps)
         self.controller = FractionalPIController(
             config.gains, 1.0 / config.rate_hz, config.memory_length,
             output_lower=config.limits.lower, output_upper=config.limits.upper)
-        self.trajectory = None
-        self._progress = 0.0
-        self._last_time = None
-        self._goal_reached = False
+        if self.trajectory is not None:
+            self.trajectory = DesiredTrajectory(self.trajectory.xy, self.speed)
 
     @property
     def has_path(self) -> bool:
