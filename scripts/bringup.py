@@ -8,6 +8,15 @@ stops everything on Ctrl-C/SIGTERM with no orphan processes. If a node dies it
 stops the robot, names the node with its last log lines and exits non-zero.
 
     python scripts/bringup.py --scenario paper_two_obstacles --until-goal
+
+It ends with one line `bringup: <how it ended>` and this exit code:
+    0  goal reached (in simulation: the true pose within 0.15 m of the goal), or stopped by Ctrl-C/SIGTERM
+    1  a node died, failed to start or to stop cleanly (non-zero exit while stopping)
+    2  --timeout before the goal
+    3  goal unreachable (the planner says why) or the goal was rejected
+    4  belief and truth disagree (the controller believes it arrived and the robot is not there,
+       or FastSLAM's estimate stayed far from the truth)
+    5  goal reached, but with collisions
 """
 import argparse
 import collections
@@ -30,7 +39,7 @@ from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
-from mission_monitor import MissionMonitor  # noqa: E402
+from mission_monitor import EXIT_COLLISION, EXIT_FAILED, EXIT_REACHED, EXIT_TIMEOUT, MissionMonitor  # noqa: E402
 from process_guard import die_with_parent  # noqa: E402
 from nao_foql_sim.scenario import ScenarioError, load_scenario  # noqa: E402
 
@@ -58,9 +67,11 @@ NODE_SPECS = {spec.name: spec for spec in (
     NodeSpec('obstacle_monitor', 'nao_foql_planner', 'nao_foql_planner.obstacle_monitor_node'),
     NodeSpec('foql_planner', 'nao_foql_planner', 'nao_foql_planner.foql_planner_node'),
     NodeSpec('fpi_controller', 'nao_fpi_controller', 'nao_fpi_controller.fpi_controller_node'),
+    NodeSpec('safety_stop', 'nao_safety', 'nao_safety.safety_stop_node'),
 )}
 ROBOT_NODE = {'sim': 'nao_sim', 'nao': 'nao_bridge'}
-GRAPH_NODES = ['fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller']
+GRAPH_NODES = ['fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller', 'safety_stop']
+END_WHEN_REACHED = (EXIT_REACHED, EXIT_COLLISION)  # these end a run only with --until-goal; other outcomes always
 
 
 class NodeProcess:
@@ -69,6 +80,8 @@ class NodeProcess:
     def __init__(self, spec, argv, env, quiet, log_dir):
         self.spec = spec
         self.tail = collections.deque(maxlen=40)
+        self.stopped_running = False  # it was running when bringup stopped it (not dead before)
+        self.stop_code = None         # its exit code once stopped
         self._log = open(log_dir / f'{spec.name}.log', 'w')
         self._quiet = quiet
         self.popen = subprocess.Popen(
@@ -112,7 +125,11 @@ class NodeProcess:
         return False
 
     def stop(self, timeout=8.0):
-        """SIGINT, then SIGKILL after timeout; returns once the whole process group is gone."""
+        """SIGINT, then SIGKILL after timeout; returns the exit code once the whole process group is gone."""
+        if self.stop_code is not None:
+            return self.stop_code
+        if self.running():
+            self.stopped_running = True
         self.signal_group(signal.SIGINT)
         if not self.wait_gone(timeout):
             self.signal_group(signal.SIGKILL)
@@ -120,6 +137,8 @@ class NodeProcess:
         self.popen.wait(timeout=5.0)
         self._reader.join(timeout=2.0)
         self._log.close()
+        self.stop_code = self.popen.returncode
+        return self.stop_code
 
 
 def parse_args(argv=None):
@@ -248,25 +267,31 @@ class Bringup:
         if self.args.record:
             from mcap_recorder import McapRecorder
             recorder = McapRecorder(node, self.args.record)
-        exit_code, reason = 0, 'finished'
+        exit_code, reason = EXIT_REACHED, 'finished'
         try:
             self.start_nodes()
             self.wait_for_graph(node)
             monitor.publish_goal(self._goal_publisher(node))
             exit_code, reason = self.supervise(node, monitor)
         except SystemExit as error:
-            exit_code, reason = 1, str(error)
+            exit_code, reason = EXIT_FAILED, str(error)
         finally:
+            unclean = ''
             try:
                 if exit_code != 0 or self.stop_requested:
                     self.stop_robot(stop_publisher)
             finally:
-                self.stop_all()
+                unclean = self.stop_all()
+            if unclean:
+                print(f'bringup: {unclean}', file=sys.stderr, flush=True)
+                if exit_code == EXIT_REACHED:
+                    exit_code, reason = EXIT_FAILED, f"{reason}; but {unclean}"
             if recorder:
                 recorder.close()
                 print(f'bringup: recorded {sum(recorder.message_counts.values())} messages on '
                       f'{len(recorder.message_counts)} topics to {self.args.record}')
             summary = monitor.summary(wall_time_s=time.monotonic() - self.started_wall)
+            summary.update(exit_code=exit_code, outcome=reason)
             self.write_outputs(monitor, summary)
             node.destroy_node()
             rclpy.try_shutdown()
@@ -306,22 +331,27 @@ class Bringup:
             rclpy.spin_once(node, timeout_sec=0.05)
             self.check_alive()
             if self.stop_requested:
-                return 0, f'stopped by {self.stop_requested}; all nodes stopped'
+                return EXIT_REACHED, f'stopped by {self.stop_requested}'
             elapsed = time.monotonic() - self.started_wall
-            if monitor.goal_reached and self.args.until_goal:
-                return 0, f'goal reached: {monitor.progress_line()}'
+            decided = monitor.outcome()
+            if decided is not None and (self.args.until_goal or decided[0] not in END_WHEN_REACHED):
+                return decided
             if self.args.timeout is not None and elapsed > self.args.timeout:
-                return 2, f'timeout after {self.args.timeout:.0f} s before the goal: {monitor.progress_line()}'
+                return EXIT_TIMEOUT, (f'timeout after {self.args.timeout:.0f} s before the goal: '
+                                      f'{monitor.progress_line()}')
             if elapsed - last_progress >= 2.0:
                 last_progress = elapsed
                 print(f'bringup: {monitor.progress_line()}', flush=True)
 
     def stop_all(self):
+        """Stop every node; say which did not exit 0 while stopping (or could not be stopped), else ''."""
         for process in reversed(self.processes):
             process.stop()
-        leftovers = [p.spec.name for p in self.processes if p.group_alive()]
-        if leftovers:
-            print(f'bringup: could not stop {", ".join(leftovers)}', file=sys.stderr)
+        # One that died before it was stopped is named by check_alive already.
+        unclean = [f'{p.spec.name} exited with code {p.stop_code} while stopping' for p in self.processes
+                   if p.stopped_running and p.stop_code != 0]
+        unclean += [f'could not stop {p.spec.name}' for p in self.processes if p.group_alive()]
+        return '; '.join(unclean)
 
     def write_outputs(self, monitor, summary):
         with open(self.run_dir / 'summary.json', 'w') as output:

@@ -1,21 +1,40 @@
-"""What bringup watches during a mission, and the run report it writes from it.
+"""What bringup watches during a mission, how it judges it, and the run report it writes from it.
 
 It listens like any other node (ground truth only exists in simulation and is
 used here for evaluation, never by the robot's nodes), keeps the trajectories,
-alerts and plans, and turns them into summary.json and report.png (the paper's
-Fig. 17: desired, true and FastSLAM paths, landmarks with covariance ellipses,
-obstacles with their danger areas, and where the monitor triggered).
+alerts, plans and safety stops, and turns them into summary.json and report.png
+(the paper's Fig. 17: desired, true and FastSLAM paths, landmarks with
+covariance ellipses, obstacles with their danger areas, where the monitor
+triggered and where the safety stop fired).
+
+The verdict (`outcome()`) is truth over belief. The goal is the one in force on
+/foql/goal (the planner's, after validation). In simulation the goal is reached
+when the controller believes so (its pose estimate within its own tolerance)
+AND the true pose lies within GOAL_TOLERANCE_M of the goal; a controller that
+believes it arrived while the robot is farther than that, or a pose estimate
+that stays more than LOST_TOLERANCE_M from the truth for LOST_DURATION_S, ends
+the run as a belief/truth disagreement. On a real robot there is no ground
+truth: the verdict is the robot's belief, and the summary says so.
 """
 import math
 import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
-from nao_foql_msgs.msg import LandmarkArray, LearningStats, ObstacleAlert, SimStatus, TrackingError
+from nao_foql_msgs.msg import (GoalStatus, LandmarkArray, LearningStats, ObstacleAlert, SafetyStatus, SimStatus,
+                               TrackingError)
 from nav_msgs.msg import Odometry, Path
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 SAFE_DISTANCE_M = 0.3
+GOAL_TOLERANCE_M = 0.15
+"""True pose within this of the goal: reached. The controller stops within 0.05 m by its own estimate, and
+FastSLAM's error in a mission is typically 0.02-0.04 m (README), so an honest arrival is well inside it."""
+LOST_TOLERANCE_M = 0.5
+LOST_DURATION_S = 2.0
+"""A pose estimate this far from the truth for this long (sim time) is a lost robot, whatever it believes."""
+SAME_GOAL_M = 0.01
+EXIT_REACHED, EXIT_FAILED, EXIT_TIMEOUT, EXIT_UNREACHABLE, EXIT_DISAGREEMENT, EXIT_COLLISION = 0, 1, 2, 3, 4, 5
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
@@ -33,7 +52,16 @@ class MissionMonitor:
         self.scenario = scenario
         start = scenario.start
         self._cos, self._sin = math.cos(start.yaw), math.sin(start.yaw)
-        self.goal_map = self.world_to_map(np.array([scenario.goal]))[0]
+        self.goal_map = self.world_to_map(np.array([scenario.goal]))[0]  # the goal bringup publishes
+        self.goal_in_force = None       # (x, y) in map from /foql/goal
+        self.goal_in_force_stamp = None
+        self.belief_reached = None      # the goal (x, y) the controller says it reached, or None
+        self.unreachable_reason = None
+        self.goal_rejections = []
+        self.safety_stops = []          # (sim time, reason, closest) each time the safety stop engaged
+        self._safety_stopped = False
+        self._lost_since = None
+        self.lost = None                # (sim time, error) once the estimate stayed too far from the truth
         self.true_path = []      # (t, x, y, yaw) in map
         self.slam_path = []      # (t, x, y, yaw) in map
         self.desired_paths = []  # list of (K, 2) arrays, map
@@ -41,7 +69,6 @@ class MissionMonitor:
         self.plans = []
         self.landmarks = None
         self.status = None
-        self.goal_reached = False
         self.alert_to_path_ms = []   # wall time from receiving an alert to receiving the path it caused
         self._alert_received = None
         node.create_subscription(Odometry, '/sim/ground_truth', self._on_truth, 10)
@@ -52,6 +79,9 @@ class MissionMonitor:
         node.create_subscription(TrackingError, '/fpi/error', self._on_error, 10)
         node.create_subscription(LandmarkArray, '/slam/landmarks', self._on_landmarks, 10)
         node.create_subscription(SimStatus, '/sim/status', self._on_status, 10)
+        node.create_subscription(PoseStamped, '/foql/goal', self._on_goal, LATCHED)
+        node.create_subscription(GoalStatus, '/foql/goal_status', self._on_goal_status, LATCHED)
+        node.create_subscription(SafetyStatus, '/safety_stop/state', self._on_safety, 10)
 
     def world_to_map(self, xy):
         """Scenario (world) coordinates -> map frame, whose origin is the start pose."""
@@ -79,7 +109,44 @@ class MissionMonitor:
 
     def _on_slam(self, msg):
         pose = msg.pose.pose
-        self.slam_path.append((stamp_s(msg.header), pose.position.x, pose.position.y, yaw_of(pose.orientation)))
+        sample = (stamp_s(msg.header), pose.position.x, pose.position.y, yaw_of(pose.orientation))
+        self.slam_path.append(sample)
+        if self.true_path and self.lost is None:
+            error = math.hypot(self.true_path[-1][1] - sample[1], self.true_path[-1][2] - sample[2])
+            if error <= LOST_TOLERANCE_M:
+                self._lost_since = None
+            elif self._lost_since is None:
+                self._lost_since = sample[0]
+            elif sample[0] - self._lost_since >= LOST_DURATION_S:
+                self.lost = (sample[0], error)
+
+    def _on_goal(self, msg):
+        goal = np.array([msg.pose.position.x, msg.pose.position.y])
+        self.goal_in_force, self.goal_in_force_stamp = goal, stamp_s(msg.header)
+        self.unreachable_reason = None
+        if self.belief_reached is not None and not self._same(self.belief_reached, goal):
+            self.belief_reached = None
+
+    def _on_goal_status(self, msg):
+        if msg.status == GoalStatus.REJECTED:
+            self.goal_rejections.append(msg.reason)
+        elif msg.status == GoalStatus.UNREACHABLE and self.goal_in_force_stamp is not None \
+                and abs(stamp_s(msg.goal.header) - self.goal_in_force_stamp) < 1e-9:
+            self.unreachable_reason = msg.reason
+
+    def _on_safety(self, msg):
+        if msg.stopped and not self._safety_stopped:
+            t = self.status.sim_time if self.status is not None else stamp_s(msg.header)
+            pose = self.true_path[-1][1:3] if self.true_path else (self.slam_path[-1][1:3] if self.slam_path
+                                                                   else (math.nan, math.nan))
+            self.safety_stops.append({'stamp': stamp_s(msg.header), 'reason': msg.reason,
+                                      'closest_m': float(msg.closest_m), 'x': float(pose[0]), 'y': float(pose[1]),
+                                      'sim_time': float(t)})
+        self._safety_stopped = msg.stopped
+
+    @staticmethod
+    def _same(a, b):
+        return float(np.hypot(*(np.asarray(a) - np.asarray(b)))) <= SAME_GOAL_M
 
     def _on_path(self, msg):
         if self._alert_received is not None:
@@ -102,7 +169,8 @@ class MissionMonitor:
             'triggered_at': self.alerts[-1] if self.alerts else None})
 
     def _on_error(self, msg):
-        self.goal_reached = self.goal_reached or msg.goal_reached
+        if msg.goal_reached:
+            self.belief_reached = np.array([msg.goal.x, msg.goal.y])
 
     def _on_landmarks(self, msg):
         self.landmarks = msg
@@ -110,15 +178,64 @@ class MissionMonitor:
     def _on_status(self, msg):
         self.status = msg
 
-    def distance_to_goal(self):
-        source = self.true_path or self.slam_path
+    @property
+    def goal(self):
+        """The goal in force, or the one bringup published until the planner has accepted it."""
+        return self.goal_in_force if self.goal_in_force is not None else self.goal_map
+
+    @property
+    def has_truth(self):
+        return bool(self.true_path)
+
+    @property
+    def believes_reached(self):
+        return self.belief_reached is not None and self.goal_in_force is not None \
+            and self._same(self.belief_reached, self.goal_in_force)
+
+    def distance_to_goal(self, source=None):
+        """Distance of the latest pose of `source` (default: the truth if any, else the estimate) to the goal."""
+        source = source if source is not None else (self.true_path or self.slam_path)
         if not source:
             return None
-        return float(math.hypot(source[-1][1] - self.goal_map[0], source[-1][2] - self.goal_map[1]))
+        return float(math.hypot(source[-1][1] - self.goal[0], source[-1][2] - self.goal[1]))
+
+    def outcome(self):
+        """(exit code, line) once the mission is decided, else None (see the module docstring)."""
+        if self.unreachable_reason is not None:
+            return EXIT_UNREACHABLE, f'goal unreachable: {self.unreachable_reason}'
+        if self.goal_in_force is None and self.goal_rejections:
+            return EXIT_UNREACHABLE, f'goal rejected: {self.goal_rejections[-1]}'
+        if self.lost is not None:
+            return EXIT_DISAGREEMENT, (f'belief and truth disagree: the pose estimate stayed more than '
+                                       f'{LOST_TOLERANCE_M} m from the true pose for {LOST_DURATION_S:g} s '
+                                       f'({self.lost[1]:.2f} m at t = {self.lost[0]:.1f} s)')
+        if not self.believes_reached:
+            return None
+        if not self.has_truth:
+            return EXIT_REACHED, (f'goal reached by the robot\'s own estimate (no ground truth on a real robot): '
+                                  f'{self.progress_line()}')
+        error = self.distance_to_goal(self.true_path)
+        if error > GOAL_TOLERANCE_M:
+            return EXIT_DISAGREEMENT, (f'belief and truth disagree: the controller believes it reached the goal '
+                                       f'({self.goal[0]:.2f}, {self.goal[1]:.2f}) but the robot is {error:.2f} m '
+                                       f'from it (tolerance {GOAL_TOLERANCE_M} m)')
+        collisions = self.status.collisions if self.status is not None else 0
+        if collisions:
+            return EXIT_COLLISION, f'goal reached with {collisions} collision(s): {self.progress_line()}'
+        return EXIT_REACHED, f'goal reached: {self.progress_line()}'
+
+    @property
+    def reached_goal(self):
+        """The verdict: the true pose at the goal in simulation, the robot's belief on a real robot."""
+        decided = self.outcome()
+        return decided is not None and decided[0] in (EXIT_REACHED, EXIT_COLLISION)
 
     def phase(self):
-        if self.goal_reached:
-            return 'goal reached'
+        if self.unreachable_reason is not None:
+            return 'goal unreachable'
+        if self.believes_reached:
+            truth = self.distance_to_goal(self.true_path) if self.has_truth else None
+            return 'goal reached' if truth is None or truth <= GOAL_TOLERANCE_M else 'believes the goal reached'
         if self.plans:
             return 'avoiding' if self.plans[-1]['success'] else 'held: plan failed'
         if self.alerts:
@@ -157,16 +274,23 @@ class MissionMonitor:
         return float(np.sqrt(np.mean(errors ** 2)))
 
     def summary(self, wall_time_s):
-        distance = self.distance_to_goal()
         return {
             'scenario': self.scenario.name,
-            'reached_goal': bool(self.goal_reached),
+            'goal': [float(v) for v in self.goal],
+            'reached_goal': bool(self.reached_goal),
+            'verdict_source': 'ground_truth' if self.has_truth else 'belief',
+            'belief_reached_goal': bool(self.believes_reached),
+            'goal_tolerance_m': GOAL_TOLERANCE_M,
+            'unreachable_reason': self.unreachable_reason,
+            'goal_rejections': self.goal_rejections,
             'collisions': int(self.status.collisions) if self.status is not None else None,
             'min_clearance_m': self.min_clearance(),
             'sim_time_s': float(self.status.sim_time) if self.status is not None else None,
             'wall_time_s': float(wall_time_s),
-            'final_goal_error_m': distance,
+            'final_goal_error_m': self.distance_to_goal(self.true_path) if self.has_truth else None,
+            'final_goal_error_belief_m': self.distance_to_goal(self.slam_path),
             'slam_rmse_m': self.slam_rmse(),
+            'safety_stops': self.safety_stops,
             'alerts': self.alerts,
             'plans': self.plans,
             'foql_path_published': bool(self.desired_paths),
@@ -185,7 +309,7 @@ class MissionMonitor:
         figure, axes = plt.subplots(figsize=(9, 6))
         outline = self.world_to_map(self.scenario.surface_points(spacing=0.01))
         lo = np.minimum(outline.min(axis=0), [0.0, 0.0]) - 0.6
-        hi = np.maximum(outline.max(axis=0), self.goal_map) + 0.6
+        hi = np.maximum(outline.max(axis=0), self.goal) + 0.6
         grid_x, grid_y = np.meshgrid(np.linspace(lo[0], hi[0], 300), np.linspace(lo[1], hi[1], 200))
         clearance = self.scenario.clearance(self.map_to_world(np.column_stack([grid_x.ravel(), grid_y.ravel()])))
         clearance = clearance.reshape(grid_x.shape)
@@ -214,7 +338,10 @@ class MissionMonitor:
             axes.plot(alert['x'], alert['y'], 'r*', ms=12,
                       label=f'monitor triggered (d_ro={alert["d_ro"]:.2f} m)' if index == 0 else None)
         axes.plot(0.0, 0.0, 'ko', label='start')
-        axes.plot(*self.goal_map, 'bx', ms=10, mew=2, label='goal')
+        for index, stop in enumerate(self.safety_stops):
+            axes.plot(stop['x'], stop['y'], 'ms', ms=8, fillstyle='none',
+                      label=f'safety stop ({stop["reason"]})' if index == 0 else None)
+        axes.plot(*self.goal, 'bx', ms=10, mew=2, label='goal')
         axes.set_aspect('equal')
         axes.set_xlabel('x [m] (map)')
         axes.set_ylabel('y [m] (map)')

@@ -1,0 +1,170 @@
+"""bringup's verdict (scripts/mission_monitor.py): truth over belief, at its tolerances."""
+import math
+
+import pytest
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from nao_foql_msgs.msg import GoalStatus, SimStatus, TrackingError
+from nav_msgs.msg import Odometry
+
+from mission_monitor import (EXIT_COLLISION, EXIT_DISAGREEMENT, EXIT_REACHED, EXIT_UNREACHABLE, GOAL_TOLERANCE_M,
+                             LOST_DURATION_S, LOST_TOLERANCE_M, MissionMonitor)
+from nao_foql_sim.scenario import load_scenario
+
+
+class FakeNode:
+    """Collects the monitor's callbacks by topic instead of subscribing."""
+
+    def __init__(self):
+        self.callbacks = {}
+
+    def create_subscription(self, _type, topic, callback, _qos):
+        self.callbacks[topic] = callback
+
+
+def stamped(msg, t):
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int(round((t - int(t)) * 1e9))
+    return msg
+
+
+class Mission:
+    def __init__(self):
+        self.node = FakeNode()
+        self.monitor = MissionMonitor(self.node, load_scenario('paper_two_obstacles'))
+
+    def send(self, topic, msg):
+        self.node.callbacks[topic](msg)
+
+    def goal(self, x, y, t=1.0):
+        msg = stamped(PoseStamped(), t)
+        msg.header.frame_id = 'map'
+        msg.pose.position.x, msg.pose.position.y = x, y
+        self.send('/foql/goal', msg)
+        return msg
+
+    def truth(self, x, y, t):
+        msg = stamped(Odometry(), t)
+        msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+        msg.pose.pose.orientation.w = 1.0
+        self.send('/sim/ground_truth', msg)
+
+    def belief(self, x, y, t):
+        msg = stamped(PoseWithCovarianceStamped(), t)
+        msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+        msg.pose.pose.orientation.w = 1.0
+        self.send('/slam/pose', msg)
+
+    def controller_reached(self, gx, gy):
+        msg = TrackingError(goal_reached=True)
+        msg.goal.x, msg.goal.y = gx, gy
+        self.send('/fpi/error', msg)
+
+    def collisions(self, count):
+        self.send('/sim/status', SimStatus(collisions=count, sim_time=10.0))
+
+
+@pytest.fixture
+def mission():
+    return Mission()
+
+
+def test_nothing_is_decided_while_the_robot_walks(mission):
+    mission.goal(2.0, 0.0)
+    mission.truth(1.0, 0.0, 5.0)
+    mission.belief(1.0, 0.0, 5.0)
+    assert mission.monitor.outcome() is None
+    assert not mission.monitor.reached_goal
+
+
+def test_reached_when_belief_and_truth_agree_within_the_tolerance(mission):
+    mission.goal(2.0, 0.0)
+    mission.truth(2.0, GOAL_TOLERANCE_M, 30.0)  # exactly at the tolerance (the very float)
+    mission.belief(2.0, 0.0, 30.0)
+    mission.controller_reached(2.0, 0.0)
+    code, line = mission.monitor.outcome()
+    assert code == EXIT_REACHED and line.startswith('goal reached:')
+    summary = mission.monitor.summary(1.0)
+    assert summary['reached_goal'] and summary['verdict_source'] == 'ground_truth'
+    assert summary['final_goal_error_m'] == pytest.approx(GOAL_TOLERANCE_M)
+
+
+def test_belief_at_the_goal_with_the_robot_elsewhere_is_a_disagreement(mission):
+    mission.goal(2.0, 0.0)
+    mission.truth(2.0 - GOAL_TOLERANCE_M - 0.001, 0.0, 30.0)
+    mission.belief(2.0, 0.0, 30.0)
+    mission.controller_reached(2.0, 0.0)
+    code, line = mission.monitor.outcome()
+    assert code == EXIT_DISAGREEMENT and 'believes it reached the goal' in line and '0.15' in line
+    summary = mission.monitor.summary(1.0)
+    assert not summary['reached_goal'] and summary['belief_reached_goal']
+
+
+def test_a_goal_reached_for_an_older_goal_does_not_count(mission):
+    mission.goal(2.0, 0.0)
+    mission.truth(2.0, 0.0, 30.0)
+    mission.controller_reached(2.0, 0.0)
+    mission.goal(0.0, 1.0, t=31.0)  # the user sent a new goal
+    assert mission.monitor.outcome() is None
+    mission.controller_reached(2.0, 0.0)  # a late message about the old one
+    assert mission.monitor.outcome() is None
+
+
+def test_collisions_turn_an_arrival_into_its_own_outcome(mission):
+    mission.goal(2.0, 0.0)
+    mission.truth(2.0, 0.0, 30.0)
+    mission.controller_reached(2.0, 0.0)
+    mission.collisions(3)
+    code, line = mission.monitor.outcome()
+    assert code == EXIT_COLLISION and '3 collision' in line
+
+
+def test_a_lost_estimate_ends_the_run_after_the_stated_time(mission):
+    mission.goal(2.0, 0.0)
+    for k in range(40):
+        t = 10.0 + 0.1 * k
+        mission.truth(1.0, 0.0, t)
+        mission.belief(1.0 + LOST_TOLERANCE_M + 0.01, 0.0, t)
+        if t - 10.0 < LOST_DURATION_S - 1e-9:
+            assert mission.monitor.outcome() is None, t
+    code, line = mission.monitor.outcome()
+    assert code == EXIT_DISAGREEMENT and 'pose estimate stayed' in line
+
+
+def test_an_estimate_within_the_tolerance_is_not_lost(mission):
+    mission.goal(2.0, 0.0)
+    for k in range(40):
+        mission.truth(1.0, 0.0, 10.0 + 0.1 * k)
+        mission.belief(1.0 + LOST_TOLERANCE_M, 0.0, 10.0 + 0.1 * k)
+    assert mission.monitor.outcome() is None
+
+
+def test_unreachable_for_the_goal_in_force_ends_with_the_planners_reason(mission):
+    goal = mission.goal(2.0, 0.0)
+    mission.send('/foql/goal_status', GoalStatus(status=GoalStatus.UNREACHABLE, goal=goal, reason='enclosed'))
+    assert mission.monitor.outcome() == (EXIT_UNREACHABLE, 'goal unreachable: enclosed')
+
+
+def test_unreachable_for_an_older_goal_is_ignored(mission):
+    old = mission.goal(2.0, 0.0, t=1.0)
+    mission.goal(1.0, 0.0, t=2.0)
+    mission.send('/foql/goal_status', GoalStatus(status=GoalStatus.UNREACHABLE, goal=old, reason='old'))
+    assert mission.monitor.outcome() is None
+
+
+def test_a_rejected_first_goal_ends_the_run_but_a_rejected_later_one_does_not(mission):
+    mission.send('/foql/goal_status', GoalStatus(status=GoalStatus.REJECTED, reason='frame "odom"'))
+    assert mission.monitor.outcome() == (EXIT_UNREACHABLE, 'goal rejected: frame "odom"')
+    mission.goal(2.0, 0.0)
+    mission.send('/foql/goal_status', GoalStatus(status=GoalStatus.REJECTED, reason='inside the box'))
+    assert mission.monitor.outcome() is None
+    assert mission.monitor.summary(1.0)['goal_rejections'] == ['frame "odom"', 'inside the box']
+
+
+def test_on_a_real_robot_the_verdict_is_the_robots_belief(mission):
+    mission.goal(2.0, 0.0)
+    mission.belief(2.0, 0.0, 30.0)
+    mission.controller_reached(2.0, 0.0)
+    code, line = mission.monitor.outcome()
+    assert code == EXIT_REACHED and "robot's own estimate" in line
+    summary = mission.monitor.summary(1.0)
+    assert summary['verdict_source'] == 'belief' and summary['final_goal_error_m'] is None
+    assert math.isclose(summary['final_goal_error_belief_m'], 0.0)
