@@ -143,3 +143,14 @@ def test_grid_board_rejects_bad_cells():
         board_from_grid(danger, (1, 1), (2, 1))
     with pytest.raises(ValueError, match='target_cell'):
         board_from_grid(danger, (0, 0), (3, 1))
+
+
+def test_a_state_exactly_at_the_safe_distance_is_in_the_danger_area():
+    """Eq. 6's danger area is closed: clearance <= safe distance (with the stated rounding tolerance)."""
+    from nao_foql_planner.checkerboard import ROUNDING_TOLERANCE_M
+    limit = 0.3 + ROUNDING_TOLERANCE_M
+    for offset, in_danger in ((limit, True), (math.nextafter(limit, 1.0), False)):
+        board = build_board([[offset, 0.0]], [0.0, 0.0], [5.0, 0.0], PlannerConfig())
+        robot_state = -board.first_cell[0] * board.shape[1] - board.first_cell[1]
+        assert board.clearance[robot_state] == offset
+        assert bool(board.danger[robot_state]) is in_danger

@@ -32,16 +32,18 @@ def scene(obstacles=(), landmarks=()):
 
 def test_shipped_scenarios_load():
     names = shipped_scenarios()
-    assert {'paper_two_obstacles', 'narrow_passage', 'cluttered_room'} <= set(names)
+    assert {'paper_two_obstacles', 'narrow_passage', 'cluttered_room', 'long_course', 'facing_away',
+            'enclosed_goal', 'wall_gap', 'low_obstacles'} <= set(names)
     for name in names:
         scenario = load_scenario(name)
         assert scenario.name == name
         assert scenario.source.name == f'{name}.yaml'
         distance = math.hypot(scenario.goal[0] - scenario.start.x, scenario.goal[1] - scenario.start.y)
-        assert 0 < distance <= 3.0
+        assert 0 < distance <= 5.0
+        assert scenario.expected == ('unreachable' if name == 'enclosed_goal' else 'reached')
         for obstacle in scenario.obstacles:
             across = 2 * obstacle.radius if obstacle.shape == 'cylinder' else max(obstacle.size[:2])
-            assert across <= 0.3
+            assert across <= 0.3 or not obstacle.landmark  # FastSLAM's poles are narrow; walls are no landmarks
 
 
 def test_paper_scenario_matches_the_paper():
@@ -77,6 +79,7 @@ def test_defaults_and_box_height(tmp_path):
     ('start: {x: 0.0, y: 0.0}', 'start: {x: true, y: 0.0}', "'start.x'"),
     ('x: 1.0, y: 0.0, radius', 'x: 0.1, y: 0.0, radius', "'obstacles[0]'"),
     ('{x: 1.0, y: -1.0, radius: 0.04}', '{x: 2.0, y: 0.1, radius: 0.04}', "'landmarks[0]'"),
+    ('name: test_room', 'name: test_room\nexpected: maybe', "'expected'"),
 ])
 def test_validation_names_file_and_field(tmp_path, old, new, field):
     assert old in VALID

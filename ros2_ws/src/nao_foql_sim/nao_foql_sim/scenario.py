@@ -17,6 +17,8 @@ instead of producing a silently different room:
     landmarks:                                  # optional, default none
       - {x: 1.6, y: 1.0, radius: 0.04, height: 1.0}   # height optional
     motion_noise_q: 0.02                        # optional, default 0.02
+    expected: reached                           # optional: reached (default) | unreachable, the honest end
+                                                # a mission on this room must come to (tests and the bench)
 
 The geometry helpers (`surface_points`, `clearance`, `ray_ranges`) are plain
 2-D numpy so that tests and experiment scripts can reason about a scenario
@@ -41,6 +43,7 @@ DEFAULT_MOTION_NOISE_Q = 0.02
 """The paper's q of the motion model (Eq. 1), per 0.1 m of travel (see motion_model.py)."""
 
 SHAPES = ('cylinder', 'box')
+OUTCOMES = ('reached', 'unreachable')
 
 
 class ScenarioError(ValueError):
@@ -85,6 +88,7 @@ class Scenario:
     landmarks: tuple[Pole, ...]
     motion_noise_q: float
     source: Path | None = None
+    expected: str = 'reached'
 
     def _circles(self) -> tuple[np.ndarray, np.ndarray]:
         """Centres (K,2) and radii (K,) of the cylinders and the poles."""
@@ -257,7 +261,7 @@ class _Parser:
 
     def scenario(self, document) -> Scenario:
         top = self.mapping(document, '', {'name', 'start', 'goal', 'obstacles'},
-                           {'description', 'landmarks', 'motion_noise_q'})
+                           {'description', 'landmarks', 'motion_noise_q', 'expected'})
         name = top['name']
         if not isinstance(name, str) or not name.strip():
             self.fail('name', name, 'a non-empty string')
@@ -279,8 +283,11 @@ class _Parser:
         q = self.number(q, 'motion_noise_q')
         if q < 0:
             self.fail('motion_noise_q', q, 'a number >= 0')
+        expected = top.get('expected', 'reached')
+        if expected not in OUTCOMES:
+            self.fail('expected', expected, f'one of {list(OUTCOMES)}')
         scenario = Scenario(name=name, start=start, goal=goal, obstacles=obstacles, landmarks=landmarks,
-                            motion_noise_q=q, source=self.path)
+                            motion_noise_q=q, source=self.path, expected=expected)
         self.check_free(scenario, obstacles, landmarks)
         return scenario
 
