@@ -9,15 +9,17 @@ if the controller is slow. The simulator runs in lockstep with /cmd_vel, so
 zero commands are republished as promptly as any other.
 """
 import math
+import signal
 import sys
 from dataclasses import dataclass, fields
 
 import rclpy
 from geometry_msgs.msg import Twist
 from nao_foql_msgs.msg import SafetyStatus
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 from sensor_msgs.msg import LaserScan
 
@@ -50,7 +52,8 @@ ZONE_FIELDS = [f.name for f in fields(StopZoneConfig)]
 ZERO = Twist()
 REEVALUATE_PERIOD_S = 0.05   # stale scans and missing commands are noticed within this [s, node clock]
 STATE_PERIOD_S = 1.0
-LOG_THROTTLE_S = 1.0
+SPIN_PERIOD_S = 0.1          # the longest a stop signal waits to be noticed [s, wall]
+LOG_THROTTLE_S = 1.0         # repeated warnings about dropped input [s, wall]
 
 
 def build(values) -> SafetyStopConfig:
@@ -90,8 +93,10 @@ class SafetyStopNode(Node):
         watch(self, SPECS, build, self.on_config)
         self.output = self.create_publisher(Twist, output_topic, 10)
         self.state = self.create_publisher(SafetyStatus, '~/state', 10)
-        self.create_subscription(Twist, self.input_topic, self.on_command, 10)
+        # /scan before the command: when both are waiting, the executor takes them in creation order (after
+        # /clock), so a command is decided against the newest scan.
         self.create_subscription(LaserScan, '/scan', self.on_scan, qos_profile_sensor_data)
+        self.create_subscription(Twist, self.input_topic, self.on_command, 10)
         self.create_timer(REEVALUATE_PERIOD_S, self.reevaluate)
         self.create_timer(STATE_PERIOD_S, self.on_state_timer)
         self.output_moving = False
@@ -157,25 +162,23 @@ class SafetyStopNode(Node):
         self.publish_state()
 
     def log_transition(self, decision):
+        """One line per change of decision (repeats of the same decision log nothing)."""
         log, config = self.get_logger(), self.stop.config
         if decision.reason == OBSTACLE:
             log.warn(f'safety stop: {decision.points_in_zone} returns within {decision.zone_length_m:.3f} m along the '
-                     f'motion (closest {decision.closest_m:.3f} m): zero velocity', throttle_duration_sec=LOG_THROTTLE_S)
+                     f'motion (closest {decision.closest_m:.3f} m): zero velocity')
         elif decision.reason == SCAN_BLIND:
             log.warn(f'safety stop: only {100.0 * decision.valid_fraction:.0f} % of the beams along the motion are '
-                     f'valid, under {100.0 * config.zone.min_valid_fraction:.0f} % (scan blind): zero velocity',
-                     throttle_duration_sec=LOG_THROTTLE_S)
+                     f'valid, under {100.0 * config.zone.min_valid_fraction:.0f} % (scan blind): zero velocity')
         elif decision.reason == SCAN_STALE:
-            log.warn(f'safety stop: no fresh scan for more than {config.scan_timeout_s} s (scan stale): zero velocity',
-                     throttle_duration_sec=LOG_THROTTLE_S)
+            log.warn(f'safety stop: no fresh scan for more than {config.scan_timeout_s} s (scan stale): zero velocity')
         elif decision.reason == BAD_COMMAND:
-            log.warn(f'safety stop: non-finite command {self.stop.command} (bad command): zero velocity',
-                     throttle_duration_sec=LOG_THROTTLE_S)
+            log.warn(f'safety stop: non-finite command {self.stop.command} (bad command): zero velocity')
         elif decision.reason == NO_COMMAND:
             since = 'yet' if self.stop.command is None else f'for more than {config.command_timeout_s} s'
-            log.info(f'no command on {self.input_topic} {since}: zero velocity', throttle_duration_sec=LOG_THROTTLE_S)
+            log.info(f'no command on {self.input_topic} {since}: zero velocity')
         elif decision.reason == CLEAR:
-            log.info('safety stop released: stop zone clear', throttle_duration_sec=LOG_THROTTLE_S)
+            log.info('safety stop released: stop zone clear')
 
     def on_state_timer(self):
         self.publish_state()
@@ -197,20 +200,40 @@ class SafetyStopNode(Node):
         self.state.publish(msg)
 
 
+class StopSignals:
+    """SIGINT and SIGTERM only ask the node to stop; main() then takes it down in order.
+
+    rclpy's own handlers shut the context down inside the signal, under a callback that may be publishing
+    ("publisher's context is invalid", exit 1 with a traceback). Install before
+    rclpy.init(signal_handler_options=NO).
+    """
+
+    def __init__(self):
+        self.received = None
+        for number in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(number, self._record)
+
+    def _record(self, number, _frame):
+        self.received = signal.Signals(number).name
+
+
 def main(args=None):
     """Spin the node; exit code 2 if its parameters are refused, 0 on SIGINT/SIGTERM."""
-    rclpy.init(args=args)
+    stop = StopSignals()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = SafetyStopNode()
     except (ValueError, rclpy.exceptions.ParameterException) as error:
         print(f'safety_stop: refusing to start: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        while stop.received is None:
+            executor.spin_once(timeout_sec=SPIN_PERIOD_S)
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
