@@ -9,7 +9,7 @@ from nao_foql_sim.laser import LaserSpec
 from nao_foql_sim.motion_model import REFERENCE_STEP_M
 from nao_foql_sim.robot_model import JOINT_NAMES
 from nao_foql_sim.scenario import Pose2D, load_scenario
-from nao_foql_sim.simulation import RealTimePacer, SimConfig, Simulation, bench_sim
+from nao_foql_sim.simulation import SimConfig, Simulation, bench_sim
 from nao_foql_sim.walker import body_increment, rotate, wrap_angle
 from sim_scenarios import cylinder, make_scenario
 
@@ -196,29 +196,6 @@ def test_commands_must_be_finite():
 def test_qibullet_model_without_qibullet_says_how_to_enable_it():
     with pytest.raises(RuntimeError, match='pip install qibullet'):
         Simulation(make_scenario(), SimConfig(model='qibullet'))
-
-
-def test_pacer_holds_sim_time_to_the_real_time_factor():
-    wall = [100.0]
-    slept = []
-
-    def sleep(seconds):
-        slept.append(seconds)
-        wall[0] += seconds
-    pacer = RealTimePacer(2.0, clock=lambda: wall[0], sleep=sleep)
-    pacer.wait(0.0)
-    wall[0] += 0.1
-    pacer.wait(1.0)
-    assert slept == [pytest.approx(0.4)]
-    wall[0] += 1.0
-    pacer.wait(2.0)
-    assert len(slept) == 1, 'a simulation behind real time does not sleep'
-    unpaced = RealTimePacer(None, clock=lambda: wall[0], sleep=sleep)
-    unpaced.wait(0.0)
-    unpaced.wait(50.0)
-    assert len(slept) == 1
-    with pytest.raises(ValueError, match='real_time_factor'):
-        RealTimePacer(0.0)
 
 
 def test_bench_reports_the_real_time_factor():

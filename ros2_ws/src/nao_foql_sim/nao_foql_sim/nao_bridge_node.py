@@ -16,16 +16,20 @@ import sys
 
 import rclpy
 from geometry_msgs.msg import Twist
+from rcl_interfaces.msg import SetParametersResult
 from nav_msgs.msg import Odometry
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState, LaserScan, Range
 
 from nao_foql_sim.laser import LaserSpec
 from nao_foql_sim.naoqi_client import ConnectionSettings, NaoqiError
-from nao_foql_sim.naoqi_link import LinkConfig, RobotLink, check_positive
+from nao_foql_sim.naoqi_link import SCAN_SOURCES, LinkConfig, RobotLink, check_positive
+from nao_foql_sim.parameters import Spec, declare, watch
+from nao_foql_sim.stop_signals import StopSignals
 from nao_foql_sim.walker import WalkLimits
 
 SONAR_FRAMES = ('LSonar_frame', 'RSonar_frame')
@@ -46,26 +50,73 @@ def field_default(cls, name: str):
     return next(item.default for item in fields(cls) if item.name == name)
 
 
+LIMIT_DEFAULTS = WalkLimits()
+PARAMETERS = (
+    Spec('nao_ip', '', "the robot's address (IP or host name); required"),
+    Spec('nao_port', field_default(ConnectionSettings, 'port'), 'NAOqi port (NAOqi 2.9 with credentials: 9503)',
+         low=1, high=65535),
+    Spec('nao_user', '', 'NAOqi 2.9 login; empty = plain tcp, no login'),
+    Spec('nao_password', '', 'NAOqi 2.9 password (needs nao_user)'),
+    Spec('connect_timeout_s', field_default(ConnectionSettings, 'connect_timeout_s'),
+         'an unreachable robot is reported within this time (> 0)', low=0.0, high=600.0),
+    Spec('call_timeout_s', field_default(ConnectionSettings, 'call_timeout_s'),
+         'a query or move() unanswered this long means the link is lost (> 0)', low=0.0, high=600.0),
+    Spec('motion_timeout_s', field_default(ConnectionSettings, 'motion_timeout_s'),
+         'how long wakeUp, goToPosture, stopMove and rest may take (> 0)', low=0.0, high=600.0),
+    Spec('reconnect_initial_s', field_default(LinkConfig, 'reconnect_initial_s'),
+         'back-off after a lost link, doubling up to reconnect_max_s (> 0)', low=0.0, high=600.0),
+    Spec('reconnect_max_s', field_default(LinkConfig, 'reconnect_max_s'),
+         'longest back-off between reconnection attempts (>= reconnect_initial_s)', low=0.0, high=3600.0),
+    Spec('wake_up_on_start', field_default(LinkConfig, 'wake_up_on_start'),
+         'ALMotion.wakeUp at start, then start_posture and moveInit'),
+    Spec('start_posture', field_default(LinkConfig, 'start_posture'),
+         'ALRobotPosture name taken at start (Stand, StandInit, Crouch, ...); "" = none'),
+    Spec('posture_speed', field_default(LinkConfig, 'posture_speed'),
+         'fraction of the maximum joint speed for postures, in (0, 1]', low=0.0, high=1.0),
+    Spec('shutdown_posture', field_default(LinkConfig, 'shutdown_posture'),
+         'posture taken after the stop at shutdown, e.g. Crouch; "" = stay standing', runtime=True),
+    Spec('rest_on_shutdown', field_default(LinkConfig, 'rest_on_shutdown'),
+         'ALMotion.rest (crouch, motors off) at shutdown, after shutdown_posture', runtime=True),
+    Spec('command_timeout_s', field_default(LinkConfig, 'command_timeout_s'),
+         'no /cmd_vel for this long (wall s) stops the walk (> 0)', low=0.0, high=60.0),
+    Spec('max_step_gait', field_default(LinkConfig, 'max_step_gait'),
+         "move config with ALMotion's largest steps, so that 0.16 m/s is reachable"),
+    Spec('max_forward_mps', LIMIT_DEFAULTS.max_forward, 'forward speed limit of /cmd_vel (> 0)', low=0.0, high=1.0),
+    Spec('max_backward_mps', LIMIT_DEFAULTS.max_backward, 'backward speed limit (> 0)', low=0.0, high=1.0),
+    Spec('max_lateral_mps', LIMIT_DEFAULTS.max_sideways, 'sideways speed limit (> 0)', low=0.0, high=1.0),
+    Spec('max_yaw_rate_rps', LIMIT_DEFAULTS.max_turn, 'turning rate limit, rad/s (> 0)', low=0.0, high=5.0),
+    Spec('odom_rate_hz', field_default(LinkConfig, 'odom_rate_hz'), '/odom rate, wall time (> 0)', low=0.0, high=200.0),
+    Spec('odom_use_sensors', field_default(LinkConfig, 'odom_use_sensors'),
+         'getRobotPosition from the joint sensors rather than the commands'),
+    Spec('joint_states_rate_hz', field_default(LinkConfig, 'joint_states_rate_hz'), '/joint_states rate (> 0)',
+         low=0.0, high=200.0),
+    Spec('scan_source', field_default(LinkConfig, 'scan_source'),
+         f'{" | ".join(SCAN_SOURCES)}: ALLaser of the NAO laser head, or no /scan (another driver publishes it)'),
+    Spec('scan_rate_hz', field_default(LaserSpec, 'rate_hz'), '/scan rate (> 0)', low=0.0, high=100.0),
+    Spec('publish_sonar', field_default(LinkConfig, 'publish_sonar'), 'publish sonar/left and sonar/right'),
+    Spec('sonar_rate_hz', field_default(LinkConfig, 'sonar_rate_hz'), 'sonar rate (> 0)', low=0.0, high=100.0),
+)
+LINK_FIELDS = ('command_timeout_s', 'odom_rate_hz', 'joint_states_rate_hz', 'sonar_rate_hz', 'scan_source',
+               'publish_sonar', 'wake_up_on_start', 'start_posture', 'posture_speed', 'max_step_gait',
+               'odom_use_sensors', 'shutdown_posture', 'rest_on_shutdown', 'reconnect_initial_s', 'reconnect_max_s')
+
+
+def link_config_from(values: dict) -> LinkConfig:
+    """The link's configuration from the parameter values, at start and for every runtime change (ValueError)."""
+    connection = ConnectionSettings(
+        ip=values['nao_ip'], port=values['nao_port'], user=values['nao_user'], password=values['nao_password'],
+        **{name: values[name] for name in ('connect_timeout_s', 'call_timeout_s', 'motion_timeout_s')})
+    limits = WalkLimits(**{field: check_positive(name, values[name]) for name, field in LIMIT_PARAMETERS.items()})
+    laser = LaserSpec(rate_hz=check_positive('scan_rate_hz', values['scan_rate_hz']))
+    return LinkConfig(connection=connection, limits=limits, laser=laser, **{name: values[name] for name in LINK_FIELDS})
+
+
 class NaoBridgeNode(Node):
     def __init__(self):
         super().__init__('nao_bridge')
         if self.get_parameter('use_sim_time').value:
             raise ValueError('use_sim_time must be false: nao_bridge runs a real robot on wall time (no /clock)')
-        declare = self._declare
-        connection = ConnectionSettings(
-            ip=declare('nao_ip', ''), port=declare('nao_port', field_default(ConnectionSettings, 'port')),
-            user=declare('nao_user', ''), password=declare('nao_password', ''),
-            **{name: declare(name, field_default(ConnectionSettings, name))
-               for name in ('connect_timeout_s', 'call_timeout_s', 'motion_timeout_s')})
-        limits = WalkLimits(**{field: check_positive(name, declare(name, field_default(WalkLimits, field)))
-                               for name, field in LIMIT_PARAMETERS.items()})
-        laser = LaserSpec(rate_hz=check_positive('scan_rate_hz', declare('scan_rate_hz',
-                                                                         field_default(LaserSpec, 'rate_hz'))))
-        names = ('command_timeout_s', 'odom_rate_hz', 'joint_states_rate_hz', 'sonar_rate_hz', 'scan_source',
-                 'publish_sonar', 'wake_up_on_start', 'start_posture', 'posture_speed', 'max_step_gait',
-                 'odom_use_sensors', 'shutdown_posture', 'rest_on_shutdown', 'reconnect_initial_s', 'reconnect_max_s')
-        self.config = LinkConfig(connection=connection, limits=limits, laser=laser,
-                                 **{name: declare(name, field_default(LinkConfig, name)) for name in names})
+        self.config = link_config_from(declare(self, PARAMETERS))
         self.link = RobotLink(self.config, self)
 
         self.odom_publisher = self.create_publisher(Odometry, '/odom', 10)
@@ -76,9 +127,22 @@ class NaoBridgeNode(Node):
                                  if self.config.publish_sonar else [])
         self.create_subscription(Twist, '/cmd_vel', self.on_cmd_vel, 10)
         self.create_timer(1.0, self.check_link)
+        watch(self, PARAMETERS, link_config_from, self.apply)
+        self.add_on_set_parameters_callback(self.keep_wall_time)
 
-    def _declare(self, name, default):
-        return self.declare_parameter(name, default).value
+    @staticmethod
+    def keep_wall_time(parameters):
+        """use_sim_time stays false at runtime too: without /clock every stamp would freeze at 0."""
+        if any(p.name == 'use_sim_time' and p.value for p in parameters):
+            return SetParametersResult(successful=False, reason='use_sim_time must stay false: nao_bridge runs '
+                                                                'a real robot on wall time (no /clock)')
+        return SetParametersResult(successful=True)
+
+    def apply(self, config, changed):
+        """Runtime changes: only the shutdown actions, which the link reads when it closes."""
+        self.config = self.link.config = config
+        self.get_logger().info(f'{", ".join(changed)} changed: at shutdown posture '
+                               f'{config.shutdown_posture or "none"}, rest {config.rest_on_shutdown}')
 
     # ROS -> robot
     def on_cmd_vel(self, msg):
@@ -91,14 +155,7 @@ class NaoBridgeNode(Node):
         if self.link.failure is not None:
             raise LinkFailed(f'the NAOqi link failed: {self.link.failure!r}')
 
-    # robot -> ROS (called from the link thread)
-    def _publish(self, publisher, msg):
-        try:
-            publisher.publish(msg)
-        except Exception:
-            if self.context.ok():
-                raise  # a real error; during Ctrl-C the context is shut down under the link thread
-
+    # robot -> ROS (called from the link thread, which main() joins before the node goes)
     def _stamp(self):
         return self.get_clock().now().to_msg()
 
@@ -111,14 +168,14 @@ class NaoBridgeNode(Node):
         msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
         msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = math.sin(yaw / 2.0), math.cos(yaw / 2.0)
         msg.twist.twist.linear.x, msg.twist.twist.linear.y, msg.twist.twist.angular.z = twist
-        self._publish(self.odom_publisher, msg)
+        self.odom_publisher.publish(msg)
 
     def joint_state(self, names, positions):
         msg = JointState()
         msg.header.stamp = self._stamp()
         msg.name = list(names)
         msg.position = [float(value) for value in positions]
-        self._publish(self.joint_publisher, msg)
+        self.joint_publisher.publish(msg)
 
     def scan(self, ranges):
         spec = self.config.laser
@@ -129,7 +186,7 @@ class NaoBridgeNode(Node):
         msg.scan_time = spec.scan_period
         msg.range_min, msg.range_max = spec.range_min, spec.range_max
         msg.ranges = ranges.astype(float).tolist()
-        self._publish(self.scan_publisher, msg)
+        self.scan_publisher.publish(msg)
 
     def sonar(self, left, right):
         stamp = self._stamp()
@@ -141,12 +198,9 @@ class NaoBridgeNode(Node):
             msg.field_of_view = SONAR_FIELD_OF_VIEW_RAD
             msg.min_range, msg.max_range = SONAR_MIN_RANGE_M, SONAR_MAX_RANGE_M
             msg.range = float(value)
-            self._publish(publisher, msg)
+            publisher.publish(msg)
 
     def log(self, level, message):
-        if not self.context.ok():   # after Ctrl-C /rosout is gone, the console is not
-            print(f'[{level.upper()}] [nao_bridge]: {message}', file=sys.stderr, flush=True)
-            return
         # One call site per severity: rclpy refuses a call site whose severity changes.
         logger = self.get_logger()
         if level == 'error':
@@ -158,7 +212,8 @@ class NaoBridgeNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
+    stop = StopSignals()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = NaoBridgeNode()
     except (ValueError, ParameterException) as error:
@@ -175,16 +230,17 @@ def main(args=None):
         rclpy.try_shutdown()
         return 1
     node.link.start()
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     exit_code = 0
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        stop.spin(executor)
     except LinkFailed as error:
         node.get_logger().fatal(str(error))
         exit_code = 1
     finally:
         node.link.close()
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return exit_code

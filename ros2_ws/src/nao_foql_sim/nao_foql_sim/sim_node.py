@@ -4,14 +4,18 @@ The simulation runs in its own thread and owns sim time: every control step it
 publishes /clock, /odom (the commanded motion integrated without noise, so it
 drifts from the truth as a real NAO's does) and /sim/ground_truth (evaluation
 only, frame `map` = the start pose); every 0.1 s of sim time /scan and
-/joint_states; every second /sim/status. /cmd_vel is read by the executor
-thread and applied at the next step, stamped with the sim time it arrived at,
-so the 0.5 s watchdog works in sim time.
+/joint_states; every second /sim/status. The main thread spins the executor:
+/cmd_vel is stamped with the sim time it arrived at (so the 0.5 s watchdog
+works in sim time) and applied at the next step. Before each step the
+lockstep (pacing.CommandLockstep) may hold the clock until a command arrives;
+after it the pacer holds sim time to the real-time factor.
 """
+from dataclasses import dataclass
 import math
 import sys
 import threading
 import time
+import traceback
 
 import numpy as np
 import rclpy
@@ -19,18 +23,76 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Twist
 from nao_foql_msgs.msg import LandmarkArray, SimStatus
 from nav_msgs.msg import Odometry, Path
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, LaserScan
 from std_srvs.srv import Trigger
 
+from nao_foql_sim.pacing import (
+    TIME_EPSILON_S, CommandLockstep, LockstepConfig, Permit, RealTimePacer, fallback_real_time_factor)
+from nao_foql_sim.parameters import Spec, declare, watch
 from nao_foql_sim.scenario import load_scenario
-from nao_foql_sim.simulation import RealTimePacer, SimConfig, Simulation
+from nao_foql_sim.simulation import SimConfig, Simulation
+from nao_foql_sim.stop_signals import StopSignals
+from nao_foql_sim.world import MODELS
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 STATUS_PERIOD_S = 1.0
+STALL_STEPS = 5
+"""The pacer re-bases after falling this many control periods behind (0.1 s of sim time at 50 Hz)."""
+LOG_THROTTLE_S = 10.0
+
+SIM_DEFAULTS, LOCKSTEP_DEFAULTS = SimConfig(), LockstepConfig()
+PARAMETERS = (
+    Spec('scenario', 'paper_two_obstacles', 'a shipped scenario name or the path of a scenario YAML file'),
+    Spec('seed', SIM_DEFAULTS.seed, 'seed of the motion and laser noise streams', low=0, high=2**31 - 1),
+    Spec('real_time_factor', 1.0, 'sim time / wall time at most; 0 = as fast as possible', runtime=True,
+         low=0.0, high=100.0),
+    Spec('control_rate_hz', SIM_DEFAULTS.control_rate_hz,
+         'walker and /clock step rate; a whole multiple of the 10 Hz scan', low=10.0, high=1000.0),
+    Spec('motion_noise_q', -1.0, "Eq. 1 noise, standard deviation per 0.1 m of travel; < 0 = the scenario's",
+         low=-1.0, high=1.0),
+    Spec('command_timeout_s', SIM_DEFAULTS.command_timeout_s,
+         'sim seconds without /cmd_vel after which the robot stops (watchdog)', low=0.0, high=10.0),
+    Spec('gui', SIM_DEFAULTS.gui, 'open the pybullet window (needs a display)'),
+    Spec('model', SIM_DEFAULTS.model, f'robot model: {" | ".join(MODELS)}'),
+    Spec('lockstep', LOCKSTEP_DEFAULTS.lockstep,
+         'hold /clock to at most command_lead_s beyond the last /cmd_vel; false = free-running', runtime=True),
+    Spec('command_lead_s', LOCKSTEP_DEFAULTS.command_lead_s,
+         'sim seconds the clock may run beyond the last /cmd_vel; must be >= the velocity source period, '
+         'or the graph stalls until lockstep_wait_s', runtime=True, low=0.0, high=10.0),
+    Spec('lockstep_wait_s', LOCKSTEP_DEFAULTS.lockstep_wait_s,
+         'wall seconds without /cmd_vel after which the clock runs on at <= real time', runtime=True,
+         low=0.0, high=60.0),
+)
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """What the parameters configure: the simulation, its pace and the lockstep."""
+
+    sim: SimConfig
+    real_time_factor: float | None   # None: as fast as possible
+    lockstep: LockstepConfig
+
+
+def settings_from(values: dict) -> SimSettings:
+    """The node's settings from its parameter values, at start and for every runtime change (ValueError: refused)."""
+    q = values['motion_noise_q']
+    sim = SimConfig(control_rate_hz=values['control_rate_hz'], motion_noise_q=None if q < 0.0 else q,
+                    command_timeout_s=values['command_timeout_s'], seed=values['seed'], gui=values['gui'],
+                    model=values['model'])
+    factor = values['real_time_factor']
+    if not (math.isfinite(factor) and factor >= 0.0):
+        raise ValueError(f'real_time_factor must be a number >= 0 (0: as fast as possible), got {factor!r}')
+    lockstep = LockstepConfig(values['lockstep'], values['command_lead_s'], values['lockstep_wait_s'])
+    if lockstep.command_lead_s < sim.control_period - TIME_EPSILON_S:
+        raise ValueError(f'command_lead_s must be at least one control period ({sim.control_period:g} s), '
+                         f'got {lockstep.command_lead_s!r}')
+    return SimSettings(sim, None if factor == 0.0 else factor, lockstep)
 
 
 def to_time(seconds):
@@ -50,32 +112,31 @@ def odometry_message(state, stamp, frame_id, x, y, yaw):
     return msg
 
 
+def factor_text(factor):
+    return 'as fast as possible' if factor is None else f'{factor:g}x real time'
+
+
 class SimNode(Node):
     def __init__(self):
         super().__init__('nao_sim')
-        scenario_name = self.declare_parameter('scenario', 'paper_two_obstacles').value
-        defaults = SimConfig()
-        rtf = self.declare_parameter('real_time_factor', 1.0).value
-        if not (isinstance(rtf, (int, float)) and math.isfinite(rtf) and rtf >= 0.0):
-            raise ValueError(f'real_time_factor must be a number >= 0 (0: as fast as possible), got {rtf!r}')
-        q = self.declare_parameter('motion_noise_q', -1.0).value
-        self.scenario = load_scenario(scenario_name)
-        self.config = SimConfig(
-            control_rate_hz=self.declare_parameter('control_rate_hz', defaults.control_rate_hz).value,
-            motion_noise_q=None if q < 0.0 else q,
-            command_timeout_s=self.declare_parameter('command_timeout_s', defaults.command_timeout_s).value,
-            seed=self.declare_parameter('seed', defaults.seed).value,
-            gui=self.declare_parameter('gui', defaults.gui).value,
-            model=self.declare_parameter('model', defaults.model).value)
+        values = declare(self, PARAMETERS)
+        settings = settings_from(values)
+        self.scenario = load_scenario(values['scenario'])
+        self.config = settings.sim
+        self.real_time_factor = settings.real_time_factor
         self.sim = Simulation(self.scenario, self.config)
-        self.pacer = RealTimePacer(rtf if rtf > 0.0 else None)
+        self._stopping = threading.Event()
+        self.pacer = RealTimePacer(self.real_time_factor, max_lag_s=STALL_STEPS * self.config.control_period,
+                                   sleep=self._stopping.wait)
+        self.lockstep = CommandLockstep(settings.lockstep)
+        self._lockstep_config = settings.lockstep
         start = self.scenario.start
         self._start = (start.x, start.y, start.yaw)
-        self._command = None
+        self._command = None              # ((vx, vy, wz), sim time received)
         self._last_command_time = -math.inf
         self._command_lock = threading.Lock()
         self._reset_requested = threading.Event()
-        self.running = True
+        self.failure = None
         self.clock_publisher = self.create_publisher(Clock, '/clock', 10)
         self.scan_publisher = self.create_publisher(LaserScan, '/scan', qos_profile_sensor_data)
         self.odom_publisher = self.create_publisher(Odometry, '/odom', 10)
@@ -87,17 +148,31 @@ class SimNode(Node):
         if self.config.gui:
             self.create_subscription(Path, '/foql/path', self.on_path, LATCHED)
             self.create_subscription(LandmarkArray, '/slam/landmarks', self.on_landmarks, 10)
+        watch(self, PARAMETERS, settings_from, self.apply)
+        lockstep = settings.lockstep
         self.get_logger().info(
             f'scenario {self.scenario.name} ({self.scenario.source}), q={self.sim.motion_noise_q}, seed '
-            f'{self.config.seed}, real-time factor {"max" if rtf == 0 else rtf}, laser at {self.sim.laser_offset}')
+            f'{self.config.seed}, {factor_text(self.real_time_factor)}, lockstep '
+            f'{f"on (command_lead_s {lockstep.command_lead_s:g})" if lockstep.lockstep else "off"}, '
+            f'laser at {self.sim.laser_offset}')
+
+    def apply(self, settings, changed):
+        """Runtime changes (only the runtime parameters can differ): the pace and the lockstep."""
+        self.real_time_factor = settings.real_time_factor
+        self._lockstep_config = settings.lockstep
+        self.lockstep.configure(settings.lockstep)
+        self.get_logger().info(f'{", ".join(changed)} changed: {factor_text(settings.real_time_factor)}, '
+                               f'{settings.lockstep}')
 
     def on_cmd_vel(self, msg):
         values = (msg.linear.x, msg.linear.y, msg.angular.z)
         if not all(math.isfinite(v) for v in values):
             self.get_logger().warn(f'/cmd_vel with non-finite values {values} ignored', throttle_duration_sec=2.0)
             return
+        received_at = self.sim.sim_time
         with self._command_lock:
-            self._command = values
+            self._command = (values, received_at)
+        self.lockstep.command_received(received_at)
 
     def on_reset(self, _request, response):
         self._reset_requested.set()
@@ -126,10 +201,31 @@ class SimNode(Node):
         return c * dx + s * dy, -s * dx + c * dy, yaw
 
     def run(self):
-        """The simulation loop (its own thread): step, publish, keep pace."""
+        """The simulation thread; an error ends it, logged, and kept in self.failure for main()."""
+        try:
+            self._loop()
+        except Exception:
+            self.failure = traceback.format_exc()
+            self.get_logger().fatal(f'the simulation failed:\n{self.failure}')
+
+    def stop(self):
+        """Ends the simulation thread at its next step, or at once if it is waiting (any thread)."""
+        self._stopping.set()
+        self.lockstep.stop()
+
+    def _loop(self):
         next_status = 0.0
         self._wall_start = time.monotonic()
-        while self.running and rclpy.ok(context=self.context):
+        permit = None
+        while True:
+            admission = self.lockstep.admit(self.sim.sim_time + self.sim.dt)
+            if admission.permit is Permit.STOPPED:
+                return
+            if admission.permit is not permit:
+                self.log_permit(permit, admission.permit)
+                permit = admission.permit
+            self.pacer.set_real_time_factor(fallback_real_time_factor(self.real_time_factor)
+                                            if permit is Permit.NO_COMMANDS else self.real_time_factor)
             if self._reset_requested.is_set():
                 self._reset_requested.clear()
                 self.sim.reset()
@@ -137,22 +233,45 @@ class SimNode(Node):
             with self._command_lock:
                 command, self._command = self._command, None
             if command is not None:
-                self.sim.set_command(*command)
-                self._last_command_time = self.sim.sim_time
-            ranges = self.sim.step()
-            stamp = to_time(self.sim.sim_time)
-            self.clock_publisher.publish(Clock(clock=stamp))
-            odom = self.sim.odometry()
-            self.odom_publisher.publish(odometry_message(odom, stamp, 'odom', odom.x, odom.y, odom.yaw))
-            truth = self.sim.ground_truth()
-            self.truth_publisher.publish(odometry_message(truth, stamp, 'map', *self.map_pose(truth)))
-            if ranges is not None:
-                self.scan_publisher.publish(self.scan_message(ranges, stamp))
-                self.joint_publisher.publish(self.joint_message(stamp))
+                velocity, received_at = command
+                self.sim.set_command(*velocity, t=received_at)
+                self._last_command_time = received_at
+            self.publish_step(self.sim.step())
             if self.sim.sim_time >= next_status:
                 next_status += STATUS_PERIOD_S
-                self.status_publisher.publish(self.status_message(stamp))
-            self.pacer.wait(self.sim.sim_time)
+                self.status_publisher.publish(self.status_message(to_time(self.sim.sim_time)))
+            dropped = self.pacer.wait(self.sim.sim_time)
+            if dropped and not admission.held:
+                self.get_logger().warn(
+                    f'fell {dropped:.2f} s of sim time behind {factor_text(self.pacer.real_time_factor)} '
+                    f'(stopped or slow machine): pacing re-based, the lost time is not made up',
+                    throttle_duration_sec=LOG_THROTTLE_S)
+
+    def log_permit(self, previous, permit):
+        """One line when lockstep starts holding the clock and one when it stops (throttled if it flaps)."""
+        config, logger = self._lockstep_config, self.get_logger()
+        if permit is Permit.COMMANDED:
+            logger.info(f'lockstep: /clock now runs at most {config.command_lead_s:g} s of sim time beyond the '
+                        f'last /cmd_vel', throttle_duration_sec=LOG_THROTTLE_S)
+        elif permit is Permit.NO_COMMANDS and previous is None:
+            logger.info(f'no /cmd_vel yet: /clock runs at {factor_text(fallback_real_time_factor(self.real_time_factor))} '
+                        f'until the first command')
+        elif permit is Permit.NO_COMMANDS:
+            logger.warn(f'no /cmd_vel for {config.lockstep_wait_s:g} s: clock runs on at '
+                        f'{factor_text(fallback_real_time_factor(self.real_time_factor))}, robot stopped by the '
+                        f'watchdog {self.config.command_timeout_s:g} s (sim) after the last command',
+                        throttle_duration_sec=LOG_THROTTLE_S)
+
+    def publish_step(self, ranges):
+        stamp = to_time(self.sim.sim_time)
+        self.clock_publisher.publish(Clock(clock=stamp))
+        odom = self.sim.odometry()
+        self.odom_publisher.publish(odometry_message(odom, stamp, 'odom', odom.x, odom.y, odom.yaw))
+        truth = self.sim.ground_truth()
+        self.truth_publisher.publish(odometry_message(truth, stamp, 'map', *self.map_pose(truth)))
+        if ranges is not None:
+            self.scan_publisher.publish(self.scan_message(ranges, stamp))
+            self.joint_publisher.publish(self.joint_message(stamp))
 
     def scan_message(self, ranges, stamp):
         laser = self.config.laser
@@ -185,13 +304,10 @@ class SimNode(Node):
         msg.commanded = status.sim_time - self._last_command_time <= self.config.command_timeout_s
         return msg
 
-    def close(self):
-        self.running = False
-        self.sim.close()
-
 
 def main(args=None):
-    rclpy.init(args=args)
+    stop = StopSignals()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = SimNode()
     except (ValueError, RuntimeError, rclpy.exceptions.ParameterException) as error:
@@ -200,19 +316,18 @@ def main(args=None):
         return 2
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
+    simulation = threading.Thread(target=node.run, name='simulation')
+    simulation.start()
     try:
-        node.run()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        stop.spin(executor, simulation.is_alive)
     finally:
-        node.running = False
-        executor.shutdown(timeout_sec=1.0)
-        node.close()
+        node.stop()
+        simulation.join()
+        executor.shutdown()
+        node.sim.close()
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return 1 if node.failure else 0
 
 
 if __name__ == '__main__':

@@ -5,8 +5,8 @@ the watchdog, the walker (true pose with the paper's noise, odometry without),
 the gait, the pybullet pose, the collision check; every scan period (0.1 s at
 10 Hz) the step also returns a laser scan taken at the new pose. Nothing here
 reads a wall clock, so a run is fully determined by the scenario, the config
-(its seed included) and the commands; RealTimePacer is the optional link to
-wall time.
+(its seed included) and the commands; pacing.py holds the node's steps to
+wall time and to the commands.
 """
 from dataclasses import dataclass, field
 from math import isfinite
@@ -183,30 +183,6 @@ class Simulation:
 
     def __exit__(self, *exc_info):
         self.close()
-
-
-class RealTimePacer:
-    """Keeps sim time from running ahead of real_time_factor x wall time (None: as fast as possible)."""
-
-    def __init__(self, real_time_factor: float | None, clock=time.monotonic, sleep=time.sleep):
-        if real_time_factor is not None and not (isfinite(real_time_factor) and real_time_factor > 0.0):
-            raise ValueError(f'real_time_factor must be None or a finite number > 0, got {real_time_factor!r}')
-        self.real_time_factor = real_time_factor
-        self._clock = clock
-        self._sleep = sleep
-        self._origin = None
-
-    def wait(self, sim_time: float) -> None:
-        """Call after each step with the new sim time; sleeps if the simulation is ahead."""
-        now = self._clock()
-        if self._origin is None:
-            self._origin = (now, sim_time)
-        if self.real_time_factor is None:
-            return
-        wall_origin, sim_origin = self._origin
-        ahead = wall_origin + (sim_time - sim_origin) / self.real_time_factor - now
-        if ahead > 0.0:
-            self._sleep(ahead)
 
 
 def bench_sim(runs: int = 5, sim_seconds: float = 20.0, scenario_name: str = 'paper_two_obstacles') -> dict:
