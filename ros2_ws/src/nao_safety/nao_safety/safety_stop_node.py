@@ -11,7 +11,7 @@ zero commands are republished as promptly as any other.
 import math
 import signal
 import sys
-from dataclasses import dataclass, fields
+from dataclasses import fields
 
 import rclpy
 from geometry_msgs.msg import Twist
@@ -74,12 +74,6 @@ def is_moving(twist) -> bool:
                                           twist.angular.x, twist.angular.y, twist.angular.z))
 
 
-@dataclass(frozen=True)
-class _Reported:
-    stopped: bool
-    reason: str
-
-
 class SafetyStopNode(Node):
     def __init__(self):
         super().__init__('safety_stop')
@@ -89,7 +83,8 @@ class SafetyStopNode(Node):
         self.input_topic = self.resolve_topic_name(values['input_topic'])
         output_topic = self.resolve_topic_name(values['output_topic'])
         if self.input_topic == output_topic:
-            raise ValueError(f'input_topic and output_topic are both {output_topic}: the node would read its own output')
+            raise ValueError(f'input_topic and output_topic are both {output_topic}: '
+                             f'the node would read its own output')
         watch(self, SPECS, build, self.on_config)
         self.output = self.create_publisher(Twist, output_topic, 10)
         self.state = self.create_publisher(SafetyStatus, '~/state', 10)
@@ -154,7 +149,7 @@ class SafetyStopNode(Node):
     def report(self, decision):
         """Log and publish the state when the decision changes (stopped or its reason)."""
         self.decision = decision
-        reported = _Reported(decision.stopped, decision.reason)
+        reported = (decision.stopped, decision.reason)
         if reported == self.reported:
             return
         self.reported = reported
