@@ -40,7 +40,7 @@ SPECS = [
          'nothing may come closer than this (robot centre to return) while moving [m]', True, 0.0, 5.6),
     Spec('reaction_time_s', DEFAULT.zone.reaction_time_s,
          'scan period + command period + latency; the zone reaches stop_distance_m + |v| * this [s]', True, 0.0, 5.0),
-    Spec('min_points', DEFAULT.zone.min_points, 'returns inside the zone that stop the robot', True, 1, 667),
+    Spec('min_points', DEFAULT.zone.min_points, 'returns inside the zone that stop the robot (at most the laser'"'"'s 667 beams)', True, 1, 667),
     Spec('min_valid_fraction', DEFAULT.zone.min_valid_fraction,
          'below this fraction of valid beams (REP 117) along the motion the scan is blind: stopped', True, 0.0, 1.0),
     Spec('scan_timeout_s', DEFAULT.scan_timeout_s, 'no fresh scan for this long: stopped (scan stale) [s]',
