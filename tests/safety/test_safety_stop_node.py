@@ -70,7 +70,7 @@ class Rig:
         self.states = []
         output_sub = node.create_subscription(Twist, '/cmd_vel', self.outputs.append, 10)
         state_sub = node.create_subscription(SafetyStatus, '/safety_stop/state', self.states.append, 10)
-        self.time = 100.0
+        self.time = 99.0
         for publisher in (self.clock, self.laser, self.controller):
             graph.spin_until(lambda p=publisher: p.get_subscription_count() > 0, TIMEOUT,
                              f'safety_stop subscribing {publisher.topic_name}')
@@ -80,10 +80,13 @@ class Rig:
         self.sync_clock()
 
     def sync_clock(self):
-        """Publish the clock until the node's state shows it has it (/clock is best effort, depth 1): the node's
-        once-a-second state timer fires when its clock jumps from 0 to the test's time."""
+        """Advance the clock a second at a time until the node's once-a-second state shows the test's time.
+
+        Discovery is not symmetric: the node's /clock reader or its state writer may match a moment after
+        the test saw them, and the message in between is lost; each attempt fires the state timer anew.
+        """
         for _ in range(40):
-            self.tick(0.0)
+            self.tick(1.0)
             try:
                 self.graph.spin_until(lambda: self.states and self.states[-1].header.stamp.sec == int(self.time),
                                       0.5, 'the state stamped with the test clock')
@@ -117,20 +120,27 @@ class Rig:
         self.graph.spin_until(lambda: len(self.outputs) > count, TIMEOUT, what)
         return velocity(self.outputs[count])
 
-    def command(self, vx, vy=0.0, wz=0.0):
+    def command(self, vx, vy=0.0, wz=0.0, timeout=TIMEOUT):
         """Send one command; return what reached /cmd_vel for it."""
         count = len(self.outputs)
         self.controller.publish(twist(vx, vy, wz))
-        self.graph.spin_until(lambda: len(self.outputs) > count, TIMEOUT, f'the output for ({vx}, {vy}, {wz})')
+        self.graph.spin_until(lambda: len(self.outputs) > count, timeout, f'the output for ({vx}, {vy}, {wz})')
         return velocity(self.outputs[-1])
 
     def walk_until_passed(self, ranges, command=WALK, steps=30):
-        """Step (clock, scan, command) until the command reaches /cmd_vel unchanged; return the steps it took."""
+        """Step (clock, scan, command) until the command reaches /cmd_vel unchanged; return the steps it took.
+
+        A step whose output does not come (the node's /cmd_vel writer matching the test a moment late, at the
+        start) is taken again.
+        """
         for step in range(1, steps + 1):
             self.tick()
             self.scan(ranges)
-            if self.command(*command) == command:
-                return step
+            try:
+                if self.command(*command, timeout=2.0) == command:
+                    return step
+            except TimeoutError:
+                continue
         raise AssertionError(f'{command} never passed in {steps} steps; states: {self.states[-3:]}')
 
     def wait_for_state(self, reason):
