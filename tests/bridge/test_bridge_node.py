@@ -152,6 +152,10 @@ def test_an_unreachable_robot_is_a_clear_error_within_the_timeout(ros_graph):
     ('max_forward_mps:=-0.1', 'max_forward_mps'),
     ('scan_source:=lidar', 'scan_source'),
     ('use_sim_time:=true', 'use_sim_time'),
+    ('nao_port:=70000', 'nao_port'),                     # outside its descriptor's range
+    ('posture_speed:=0.0', 'posture_speed'),             # in the range [0, 1], refused by the rule (0, 1]
+    ('reconnect_max_s:=0.1', 'reconnect_max_s'),         # below reconnect_initial_s (0.5)
+    ('odom_rate_hz:=fast', 'odom_rate_hz'),              # wrong type
 ])
 def test_refuses_bad_parameters_with_exit_code_2(ros_graph, override, named):
     result = run_bridge(ros_graph, 9559, override)
@@ -170,3 +174,39 @@ def test_a_nao_without_laser_head_needs_scan_source_none(ros_graph, tmp_path):
         assert ros_graph.node.count_publishers('/scan') == 0
     finally:
         fake.stop()
+
+
+RUNTIME_PARAMETERS = {'shutdown_posture', 'rest_on_shutdown'}
+RCLPY_PARAMETERS = {'use_sim_time', 'start_type_description_service'}   # every rclpy node has these
+
+
+def test_parameters_have_descriptors_and_only_the_shutdown_actions_change_at_runtime(ros_graph, fake_naoqi_process):
+    from rcl_interfaces.srv import DescribeParameters, ListParameters
+    odometry = ros_graph.subscribe('/odom', Odometry)
+    bridge = start_bridge(ros_graph, fake_naoqi_process.port)
+    ros_graph.spin_until(lambda: len(odometry) >= 3, 30.0, '/odom')
+    names = [name for name in ros_graph.call(ListParameters, '/nao_bridge/list_parameters',
+                                             ListParameters.Request()).result.names if name not in RCLPY_PARAMETERS]
+    descriptors = ros_graph.call(DescribeParameters, '/nao_bridge/describe_parameters',
+                                 DescribeParameters.Request(names=names)).descriptors
+    assert len(descriptors) == 27 and all(d.description for d in descriptors)
+    assert {d.name for d in descriptors if not d.read_only} == RUNTIME_PARAMETERS
+    port = next(d for d in descriptors if d.name == 'nao_port')
+    assert (port.integer_range[0].from_value, port.integer_range[0].to_value) == (1, 65535)
+
+    (refused,) = ros_graph.set_parameters('nao_bridge', max_forward_mps=0.3)
+    assert not refused.successful and 'read-only' in refused.reason
+    (refused,) = ros_graph.set_parameters('nao_bridge', use_sim_time=True)
+    assert not refused.successful and 'wall time' in refused.reason
+    (refused,) = ros_graph.set_parameters('nao_bridge', shutdown_posture=3)
+    assert not refused.successful
+    (accepted,) = ros_graph.set_parameters('nao_bridge', shutdown_posture='Crouch')
+    assert accepted.successful
+    assert ros_graph.get_parameters('nao_bridge', 'shutdown_posture', 'use_sim_time', 'max_forward_mps') == \
+        {'shutdown_posture': 'Crouch', 'use_sim_time': False, 'max_forward_mps': pytest.approx(0.16)}
+
+    before_stop = time.monotonic()
+    bridge.popen.send_signal(signal.SIGINT)
+    assert bridge.popen.wait(timeout=20) == 0
+    shutdown = [c[1:] for c in fake_naoqi_process.calls() if c[0] > before_stop]
+    assert shutdown[:2] == [['ALMotion.stopMove'], ['ALRobotPosture.goToPosture', 'Crouch', 0.5]]

@@ -1,4 +1,5 @@
 # nao_bridge: a real NAO over NAOqi with the simulator's topics (docs/nao_bridge.md).
+# "runtime": may be changed with set_parameters while the node runs; the rest is read-only.
 nao_bridge:
   ros__parameters:
     # Where the robot is. bringup passes nao_ip/nao_port from --nao-ip/--nao-port.
@@ -15,8 +16,8 @@ nao_bridge:
     wake_up_on_start: true       # ALMotion.wakeUp, then start_posture and moveInit
     start_posture: "StandInit"   # "" = no posture (ALRobotPosture names: Stand, StandInit, Crouch, ...)
     posture_speed: 0.5           # fraction of the maximum joint speed for postures
-    shutdown_posture: ""         # after the stop at shutdown, e.g. "Crouch"; "" = stay standing
-    rest_on_shutdown: false      # ALMotion.rest (crouch, motors off) after that
+    shutdown_posture: ""         # runtime: after the stop at shutdown, e.g. "Crouch"; "" = stay standing
+    rest_on_shutdown: false      # runtime: ALMotion.rest (crouch, motors off) after that
     # Walking (/cmd_vel -> ALMotion.move in m/s, clamped to these limits).
     command_timeout_s: 0.5       # no /cmd_vel for this long -> stopMove
     max_step_gait: true          # move config with ALMotion's largest steps, so 0.16 m/s is reachable
