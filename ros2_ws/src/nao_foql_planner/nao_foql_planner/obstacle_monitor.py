@@ -1,50 +1,64 @@
-"""Obstacle monitor: when must avoidance start (paper section 3.3, d_ro <= 0.35 m)?
+"""Obstacle monitor: when must avoidance start (paper section 3.3, d_ro <= 0.35 m), and is the plan still safe?
+
+The monitor owns the local obstacle map (local_map.py): each scan marks its
+returns and clears the free space along its beams, so the map holds what the
+robot has seen near it (far sides seen later included) in bounded memory. The
+alert carries the map's points near the robot, and path validation checks the
+followed path against them.
 
 d_ro is the smallest distance from the robot's centre (base_link) to a laser
 return. A single noisy beam must not start a plan, so a trigger needs at least
 `min_beams` returns inside the trigger distance (as Nav2's Collision Monitor
 counts points in a polygon). Only returns ahead count, "ahead" meaning toward
-the goal when it is known (else along the heading): an obstacle already passed,
-seen sideways by the 240 degree laser, needs no avoidance.
+the goal (else along the heading): an obstacle already passed, seen sideways by
+the 240 degree laser, needs no avoidance.
 
-Hysteresis: once an alert is raised, its obstacle points are known. While the
-avoidance path is followed (walking along an obstacle's edge keeps d_ro near
-the safe distance by design) only a new return, far from every known point,
-closer than the safe distance re-triggers. After the path, a new obstacle
-triggers at the trigger distance again, a known one only inside the safe
-distance (the robot drifted into danger), so the robot rejoining its course
-next to the obstacle it just avoided does not start another plan.
-
-Path validation: the board was built from what the laser saw at the trigger
-pose, never an obstacle's far side. While a path is followed, if returns seen
-now lie closer than `path_clearance` to the rest of the path (at least
-`min_beams` of them), the path is no longer safe and an alert asks for a new
-plan from here, with every point known so far.
+States, one goal at a time (the goal in force on /foql/goal):
+- walking: the robot walks the straight line to the goal. A return ahead
+  triggers within the trigger distance; one already reported in an alert
+  (a "known" cell of the map) only within the safe distance, so the robot
+  rejoining its course next to the obstacle it just avoided does not start
+  another plan.
+- awaiting_plan: an alert was raised; no new one until its path arrives (or
+  `plan_timeout_s` passes, in case the alert was lost: then walking again).
+- following: an avoidance path is followed. A new return (not known) ahead
+  closer than the safe distance re-triggers, and so does the path itself when
+  at least `min_beams` map points lie closer than `path_clearance` to the rest
+  of it: the board was built from what was seen then, and what is seen now
+  says the path is no longer safe. At the path's end: walking.
+- holding: the goal is unreachable (the planner said so); nothing triggers.
+A new goal resets everything to walking and forgets which cells were known,
+so no state left from the old goal can blind the monitor.
 """
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+WALKING, AWAITING_PLAN, FOLLOWING, HOLDING = 'walking', 'awaiting_plan', 'following', 'holding'
+
 
 @dataclass(frozen=True)
 class MonitorConfig:
     trigger_distance: float = 0.35   # d_ro threshold [m] (paper)
-    safe_distance: float = 0.3       # danger radius [m] (paper); re-trigger threshold while avoiding
-    min_beams: int = 3               # returns needed inside trigger_distance
-    sector_half_angle: float = math.radians(90.0)  # returns within this angle of the heading count
-    perception_radius: float = 1.5   # returns within this range are reported as obstacle points [m]
-    same_obstacle_radius: float = 0.15  # a return this close to a reported point is the same obstacle [m]
-    path_clearance: float = 0.27     # returns closer than this to the rest of the path invalidate it [m]
+    safe_distance: float = 0.3       # danger radius [m] (paper); re-trigger threshold for known or while avoiding
+    min_beams: int = 3               # returns needed inside the trigger distance (or violating the path)
+    sector_half_angle: float = math.radians(90.0)  # returns within this angle of the goal direction count
+    perception_radius: float = 1.5   # map points within this range go into the alert [m]
+    same_obstacle_radius: float = 0.15  # a return this close to a reported cell is a known obstacle [m]
+    path_clearance: float = 0.27     # map points closer than this to the rest of the path invalidate it [m]
+    path_end_tolerance: float = 0.15  # the path is finished when the robot is this close to its end [m]
+    plan_timeout_s: float = 10.0     # an alert unanswered this long is raised again [s]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
     laser_y: float = 0.0
     laser_yaw: float = 0.0
 
     def __post_init__(self):
         for name in ('trigger_distance', 'safe_distance', 'perception_radius', 'same_obstacle_radius',
-                     'path_clearance'):
+                     'path_clearance', 'path_end_tolerance', 'plan_timeout_s'):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
+                                                                                     and value > 0.0):
                 raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
         if self.safe_distance > self.trigger_distance:
             raise ValueError(f'safe_distance ({self.safe_distance}) must not exceed trigger_distance '
@@ -52,7 +66,7 @@ class MonitorConfig:
         if self.perception_radius < self.trigger_distance:
             raise ValueError(f'perception_radius ({self.perception_radius}) must be >= trigger_distance '
                              f'({self.trigger_distance})')
-        if not (isinstance(self.min_beams, int) and self.min_beams >= 1):
+        if isinstance(self.min_beams, bool) or not (isinstance(self.min_beams, int) and self.min_beams >= 1):
             raise ValueError(f'min_beams must be an integer >= 1, got {self.min_beams!r}')
         if not (0.0 < self.sector_half_angle <= math.pi):
             raise ValueError(f'sector_half_angle must be in (0, pi] rad, got {self.sector_half_angle!r}')
@@ -60,11 +74,19 @@ class MonitorConfig:
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f'{name} must be finite, got {getattr(self, name)!r}')
 
+    def laser_pose(self, pose):
+        """The laser's pose (x, y, yaw) in map for a robot pose (x, y, yaw) in map."""
+        x, y, yaw = pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        return (x + c * self.laser_x - s * self.laser_y, y + s * self.laser_x + c * self.laser_y,
+                yaw + self.laser_yaw)
+
 
 def scan_points_in_base(ranges, angle_min, angle_increment, range_min, range_max, config):
-    """Valid returns of a LaserScan as (N, 2) points in base_link.
+    """The returns of a LaserScan as (N, 2) points in base_link.
 
-    Inf (no return, REP 117), NaN and ranges outside [range_min, range_max] are dropped.
+    Only finite ranges within [range_min, range_max] are returns: +inf is "no return within range",
+    NaN and -inf are erroneous readings (REP 117), both say nothing about an obstacle.
     """
     ranges = np.asarray(ranges, dtype=float)
     angles = angle_min + angle_increment * np.arange(ranges.size) + config.laser_yaw
@@ -84,74 +106,94 @@ def base_to_map(points, pose):
 @dataclass
 class Alert:
     d_ro: float               # min distance to any return ahead [m]
-    beams_in_range: int       # returns ahead inside trigger_distance
-    obstacle_points: np.ndarray  # (N, 2) map frame, returns within perception_radius
+    beams_in_range: int       # returns ahead inside the threshold, or map points violating the path
+    obstacle_points: np.ndarray  # (N, 2) map frame: the local map's points within perception_radius
+    reason: str               # what triggered, for the log line
 
 
 class ObstacleMonitor:
-    """Decides, scan by scan, whether to raise an obstacle alert."""
+    """Decides, scan by scan, whether to raise an obstacle alert; `local_map` is the map it owns."""
 
-    def __init__(self, config=MonitorConfig()):
+    def __init__(self, local_map, config=MonitorConfig()):
         self.config = config
-        self.avoiding = False
-        self._reported = np.empty((0, 2))
+        self.map = local_map
+        self.state = WALKING
+        self._path = np.empty((0, 2))
+        self._alert_time = None
+
+    def new_goal(self):
+        """A new goal is in force: forget the plan, the alert awaited and which obstacles were known."""
+        self.state = WALKING
+        self._path = np.empty((0, 2))
+        self._alert_time = None
+        self.map.clear_reported()
+
+    def hold(self):
+        """The goal was given up: nothing to avoid until a new goal."""
+        self.state = HOLDING
         self._path = np.empty((0, 2))
 
-    def start_avoiding(self, path_xy=None):
-        """An avoidance path (map frame, if given) is being followed: suppress re-triggers, validate the path."""
-        self.avoiding = True
-        self._path = np.empty((0, 2)) if path_xy is None else np.asarray(path_xy, dtype=float).reshape(-1, 2)
+    def path_received(self, path_xy):
+        """The planner's answer: follow the avoidance path, or (empty) walk the straight line."""
+        if self.state == HOLDING:
+            return
+        self._path = np.asarray(path_xy, dtype=float).reshape(-1, 2)
+        self.state = FOLLOWING if len(self._path) else WALKING
+        self._alert_time = None
 
-    def finish_avoiding(self):
-        """The avoidance path is done: obstacles ahead may trigger again."""
-        self.avoiding = False
-        self._path = np.empty((0, 2))
+    def pose_update(self, robot_xy) -> bool:
+        """True when this pose finishes the avoidance path being followed."""
+        if self.state == FOLLOWING and math.dist(robot_xy, self._path[-1]) <= self.config.path_end_tolerance:
+            self.state = WALKING
+            self._path = np.empty((0, 2))
+            return True
+        return False
 
-    def _path_violations(self, points_map, robot_xy):
-        """Which points lie within path_clearance of the path from its waypoint nearest the robot on."""
-        if not len(self._path) or not len(points_map):
-            return np.zeros(len(points_map), dtype=bool)
+    def _path_violations(self, robot_xy):
+        """Map points within path_clearance of the path from its waypoint nearest the robot on."""
+        if not len(self._path):
+            return 0
         rest = self._path[np.argmin(np.linalg.norm(self._path - robot_xy, axis=1)):]
-        offsets = points_map[:, None, :] - rest[None, :, :]
-        return np.linalg.norm(offsets, axis=2).min(axis=1) < self.config.path_clearance
+        reach = float(np.linalg.norm(rest - robot_xy, axis=1).max()) + self.config.path_clearance
+        points = self.map.occupied_points(robot_xy, reach)
+        if not len(points):
+            return 0
+        nearest = np.linalg.norm(points[:, None, :] - rest[None, :, :], axis=2).min(axis=1)
+        return int(np.count_nonzero(nearest < self.config.path_clearance))
 
-    def update(self, points_base, pose, goal_xy=None):
-        """Return an Alert if this scan (points in base_link, robot pose in map) must trigger, else None."""
+    def update(self, points_base, pose, goal_xy, t):
+        """An Alert if this scan (returns in base_link, robot pose in map, map already updated) must trigger."""
         config = self.config
-        points_base = np.asarray(points_base, dtype=float).reshape(-1, 2)
         if not np.all(np.isfinite(pose)):
             raise ValueError(f'pose must be finite, got {pose!r}')
+        if self.state == HOLDING:
+            return None
+        if self.state == AWAITING_PLAN:
+            if t - self._alert_time <= config.plan_timeout_s:
+                return None
+            self.state = WALKING  # the alert got no answer: look again
+        points_base = np.asarray(points_base, dtype=float).reshape(-1, 2)
         distances = np.hypot(points_base[:, 0], points_base[:, 1])
         points_map = base_to_map(points_base, pose)
         reference = pose[2] if goal_xy is None else math.atan2(goal_xy[1] - pose[1], goal_xy[0] - pose[0])
         bearings = np.arctan2(points_map[:, 1] - pose[1], points_map[:, 0] - pose[0]) - reference
         ahead = np.abs(np.arctan2(np.sin(bearings), np.cos(bearings))) <= config.sector_half_angle
-        known = self._known(points_map)
-        if self.avoiding:
+        known = self.map.is_reported(points_map, config.same_obstacle_radius)
+        if self.state == FOLLOWING:
             threshold = np.where(known, -np.inf, config.safe_distance)
         else:
             threshold = np.where(known, config.safe_distance, config.trigger_distance)
-        close = ahead & (distances <= threshold)
-        blocking = self._path_violations(points_map, np.asarray(pose[:2], dtype=float))
-        if max(np.count_nonzero(close), np.count_nonzero(blocking)) < config.min_beams:
+        close = int(np.count_nonzero(ahead & (distances <= threshold)))
+        blocking = self._path_violations(np.asarray(pose[:2], dtype=float)) if self.state == FOLLOWING else 0
+        if max(close, blocking) < config.min_beams:
             return None
-        nearby = points_map[distances <= config.perception_radius]
-        self._reported = np.vstack([self._reported, nearby])
-        known_nearby = self._reported[np.linalg.norm(self._reported - pose[:2], axis=1) <= config.perception_radius]
-        self.avoiding = True
-        self._path = np.empty((0, 2))
+        reason = (f'{close} returns ahead within {config.trigger_distance if self.state == WALKING else config.safe_distance:g} m'
+                  if close >= config.min_beams else
+                  f'{blocking} obstacle points within {config.path_clearance:g} m of the rest of the path')
+        self.map.mark_reported(pose[:2], config.perception_radius)
+        self.state, self._path, self._alert_time = AWAITING_PLAN, np.empty((0, 2)), t
         return Alert(d_ro=float(distances[ahead].min()) if ahead.any() else float(distances.min()),
-                     beams_in_range=int(max(np.count_nonzero(close), np.count_nonzero(blocking))),
-                     obstacle_points=known_nearby)
+                     beams_in_range=max(close, blocking),
+                     obstacle_points=self.map.occupied_points(pose[:2], config.perception_radius),
+                     reason=reason)
 
-    def _known(self, points_map):
-        """Which points lie within same_obstacle_radius of a point already reported."""
-        if not self._reported.size or not len(points_map):
-            return np.zeros(len(points_map), dtype=bool)
-        offsets = points_map[:, None, :] - self._reported[None, :, :]
-        return np.linalg.norm(offsets, axis=2).min(axis=1) <= self.config.same_obstacle_radius
-
-    def d_ro(self, points_base):
-        """Minimum distance from the robot's centre to any return (all directions) [m]; inf if none."""
-        points_base = np.asarray(points_base, dtype=float).reshape(-1, 2)
-        return float(np.hypot(points_base[:, 0], points_base[:, 1]).min()) if len(points_base) else math.inf

@@ -1,97 +1,253 @@
-"""ROS node `obstacle_monitor`: /scan + /slam/pose -> /foql/alert (see obstacle_monitor.py)."""
+"""ROS node `obstacle_monitor`: /scan + /slam/pose -> the local map (/foql/local_map) and /foql/alert.
+
+The node owns the local obstacle map (local_map.py). Each scan is paired with
+FastSLAM's pose for it (FastSLAM stamps /slam/pose with the scan's stamp), the
+map is updated from the laser's pose, and the monitor (obstacle_monitor.py)
+decides whether to raise an alert. The map is published latched at
+`map_publish_rate_hz` and right before every alert, so the planner plans on
+what the alert saw.
+
+Inputs that can be wrong: scans in a frame other than `laser_frame`, scans
+older than or as old as the last one used (a second publisher, a replay), and
+scans taken before the goal in force was accepted are dropped with a throttled
+warning; two publishers on /scan are named once a second. The monitor follows
+the goal in force on /foql/goal (the planner validated it), resets on a new one
+and holds while the planner says the goal is unreachable.
+"""
+import array
 import math
 import sys
+from dataclasses import dataclass, fields
 
 import rclpy
 from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
-from nao_foql_msgs.msg import ObstacleAlert
-from nav_msgs.msg import Path
-from rclpy.duration import Duration
+from nao_foql_msgs.msg import GoalStatus, ObstacleAlert
+from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.time import Time
 from sensor_msgs.msg import LaserScan
 
+from nao_foql_planner import parameters
+from nao_foql_planner.local_map import LocalMap, LocalMapConfig
 from nao_foql_planner.obstacle_monitor import MonitorConfig, ObstacleMonitor, scan_points_in_base
 from nao_foql_planner.ros_main import run_node
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-PATH_END_TOLERANCE_M = 0.15
+PENDING_SCANS = 5           # scans waiting for their pose (FastSLAM answers each within a scan period)
+PUBLISHER_CHECK_PERIOD_S = 1.0
+
+MAP_DESCRIPTIONS = {
+    'resolution_m': 'local map cell size [m]',
+    'size_m': 'side of the square rolling window [m]',
+    'recentre_distance_m': 'the window re-centres on the robot when it is this far from its centre [m]',
+    'mark_max_range_m': 'returns farther than this are not marked [m]',
+    'clear_max_range_m': 'beams clear free space up to this range [m]',
+    'hit_log_odds': 'log-odds added to a cell by a return',
+    'miss_log_odds': 'log-odds removed from a cell a beam crosses',
+    'min_log_odds': 'lower clamp of a cell',
+    'max_log_odds': 'upper clamp of a cell',
+    'occupied_log_odds': 'cells at or above this are occupied',
+    'free_log_odds': 'cells at or below this are free',
+    'guard_cells': "cells around a scan's return that its own beams do not clear",
+}
 
 
 def yaw_of(q):
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
+def _specs():
+    monitor, local_map = MonitorConfig(), LocalMapConfig()
+    specs = [
+        parameters.Spec('trigger_distance', monitor.trigger_distance, 'd_ro threshold of the paper [m]',
+                        runtime=True, low=0.01, high=10.0),
+        parameters.Spec('safe_distance', monitor.safe_distance, 'danger radius: known obstacles, or new ones while '
+                        'avoiding, trigger inside it [m]', runtime=True, low=0.01, high=10.0),
+        parameters.Spec('min_beams', monitor.min_beams, 'returns (or map points) needed to trigger', runtime=True,
+                        low=1, high=1000),
+        parameters.Spec('sector_half_angle_deg', math.degrees(monitor.sector_half_angle), 'returns within this '
+                        'angle of the goal direction count [deg]', runtime=True, low=0.001, high=180.0),
+        parameters.Spec('perception_radius', monitor.perception_radius, 'map points within this range go into '
+                        'the alert [m]', runtime=True, low=0.01, high=20.0),
+        parameters.Spec('same_obstacle_radius', monitor.same_obstacle_radius, 'a return this close to a reported '
+                        'cell is a known obstacle [m]', runtime=True, low=0.001, high=5.0),
+        parameters.Spec('path_clearance', monitor.path_clearance, 'map points closer than this to the rest of the '
+                        'path ask for a new plan [m]', runtime=True, low=0.001, high=5.0),
+        parameters.Spec('path_end_tolerance', monitor.path_end_tolerance, 'the path is finished this close to its '
+                        'end [m]', runtime=True, low=0.001, high=5.0),
+        parameters.Spec('plan_timeout_s', monitor.plan_timeout_s, 'an alert unanswered this long is raised again '
+                        '[s]', runtime=True, low=0.1, high=600.0),
+        parameters.Spec('pose_timeout', 0.5, 'a scan whose pose has not come within this is dropped [s]',
+                        runtime=True, low=0.001, high=60.0),
+        parameters.Spec('map_publish_rate_hz', 2.0, 'rate of /foql/local_map [Hz]', low=0.01, high=50.0),
+        parameters.Spec('laser_frame', 'laser', 'frame_id of the scans this node reads'),
+        parameters.Spec('laser_x', 0.0, 'base_link -> laser offset (urdf/nao.urdf) [m]', low=-10.0, high=10.0),
+        parameters.Spec('laser_y', 0.0, 'base_link -> laser offset [m]', low=-10.0, high=10.0),
+        parameters.Spec('laser_yaw', 0.0, 'base_link -> laser yaw [rad]', low=-math.pi, high=math.pi),
+    ]
+    for field in fields(LocalMapConfig):
+        specs.append(parameters.Spec(f'map_{field.name}', getattr(local_map, field.name),
+                                     MAP_DESCRIPTIONS[field.name]))
+    return specs
+
+
+SPECS = _specs()
+MONITOR_FIELDS = [f.name for f in fields(MonitorConfig) if f.name != 'sector_half_angle']
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything the node's parameters set, validated as a whole (at start and on every change)."""
+    monitor: MonitorConfig
+    local_map: LocalMapConfig
+    pose_timeout_s: float
+    map_period_s: float
+    laser_frame: str
+
+    @classmethod
+    def from_values(cls, values):
+        monitor = MonitorConfig(sector_half_angle=math.radians(values['sector_half_angle_deg']),
+                                **{name: values[name] for name in MONITOR_FIELDS})
+        local_map = LocalMapConfig(**{f.name: values[f'map_{f.name}'] for f in fields(LocalMapConfig)})
+        if not values['laser_frame']:
+            raise ValueError('laser_frame must not be empty')
+        return cls(monitor=monitor, local_map=local_map, pose_timeout_s=float(values['pose_timeout']),
+                   map_period_s=1.0 / values['map_publish_rate_hz'], laser_frame=values['laser_frame'])
+
+
 class ObstacleMonitorNode(Node):
     def __init__(self):
         super().__init__('obstacle_monitor')
-        defaults = MonitorConfig()
-        values = {name: self.declare_parameter(name, getattr(defaults, name)).value
-                  for name in ('trigger_distance', 'safe_distance', 'min_beams', 'perception_radius',
-                               'same_obstacle_radius', 'path_clearance', 'laser_x', 'laser_y', 'laser_yaw')}
-        values['sector_half_angle'] = math.radians(
-            self.declare_parameter('sector_half_angle_deg', math.degrees(defaults.sector_half_angle)).value)
-        self.pose_timeout = Duration(seconds=self.declare_parameter('pose_timeout', 0.5).value)
-        self.monitor = ObstacleMonitor(MonitorConfig(**values))
+        self.settings = Settings.from_values(parameters.declare(self, SPECS))
+        parameters.watch(self, SPECS, Settings.from_values, self.apply_settings)
+        self.local_map = LocalMap(self.settings.local_map)
+        self.monitor = ObstacleMonitor(self.local_map, self.settings.monitor)
+        self.pending = []           # scans waiting for the pose FastSLAM computes for them
+        self.last_scan_stamp = None
         self.pose = None
-        self.pose_stamp = None
-        self.path_end = None
         self.goal = None
-        # Latched: an alert is a one-off event, and a planner or controller that joins late (or
-        # whose discovery finished after it was raised) must still see it. Its stamp tells them
-        # whether the current path already answers it.
+        self.goal_stamp = None
+        self.path_stamp = None
         self.publisher = self.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
+        self.map_publisher = self.create_publisher(OccupancyGrid, '/foql/local_map', LATCHED)
         self.create_subscription(LaserScan, '/scan', self.on_scan, qos_profile_sensor_data)
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
         self.create_subscription(Path, '/foql/path', self.on_path, LATCHED)
-        self.create_subscription(PoseStamped, '/goal_pose', self.on_goal, LATCHED)
+        self.create_subscription(PoseStamped, '/foql/goal', self.on_goal, LATCHED)
+        self.create_subscription(GoalStatus, '/foql/goal_status', self.on_goal_status, LATCHED)
+        self.create_timer(self.settings.map_period_s, self.publish_map)
+        self.create_timer(PUBLISHER_CHECK_PERIOD_S, self.check_scan_publishers)
+
+    def apply_settings(self, settings, changed):
+        self.settings = settings
+        self.monitor.config = settings.monitor
+        self.get_logger().info(f'parameters changed ({", ".join(changed)}): applied from the next scan')
+
+    def check_scan_publishers(self):
+        publishers = self.get_publishers_info_by_topic('/scan')
+        if len(publishers) > 1:
+            names = ', '.join(sorted(f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in publishers))
+            self.get_logger().warn(f'{len(publishers)} publishers on /scan ({names}): scans out of order are '
+                                   f'dropped, but a second source of returns makes the map and the alerts '
+                                   f'unreliable', throttle_duration_sec=10.0)
+
+    # --- goal and plan --------------------------------------------------------------------------------
+    def on_goal(self, msg):
+        goal = (msg.pose.position.x, msg.pose.position.y)
+        if msg.header.frame_id != 'map' or not all(math.isfinite(v) for v in goal):
+            self.get_logger().error(f'/foql/goal must be finite and in frame "map": ignored')
+            return
+        self.goal, self.goal_stamp = goal, Time.from_msg(msg.header.stamp)
+        self.monitor.new_goal()
+        self.get_logger().info(f'goal ({goal[0]:.2f}, {goal[1]:.2f}) in force: plan cancelled, walking')
+
+    def on_goal_status(self, msg):
+        if msg.status == GoalStatus.UNREACHABLE and self.goal_stamp is not None \
+                and Time.from_msg(msg.goal.header.stamp) == self.goal_stamp:
+            self.monitor.hold()
+            self.get_logger().info('the goal is unreachable: no alerts until a new goal')
+
+    def on_path(self, msg):
+        stamp = Time.from_msg(msg.header.stamp)
+        if self.goal_stamp is None or stamp < self.goal_stamp or (self.path_stamp is not None
+                                                                  and stamp < self.path_stamp):
+            return  # for an older goal, or an older plan arriving late
+        self.path_stamp = stamp
+        self.monitor.path_received([[p.pose.position.x, p.pose.position.y] for p in msg.poses])
+
+    # --- scans and poses --------------------------------------------------------------------------------
+    def on_scan(self, msg):
+        stamp = Time.from_msg(msg.header.stamp)
+        if msg.header.frame_id != self.settings.laser_frame:
+            self.get_logger().warn(f'/scan in frame "{msg.header.frame_id}", expected '
+                                   f'"{self.settings.laser_frame}": dropped', throttle_duration_sec=5.0)
+            return
+        newest = self.pending[-1][0] if self.pending else self.last_scan_stamp
+        if newest is not None and stamp <= newest:
+            self.get_logger().warn(f'/scan stamped {stamp.nanoseconds * 1e-9:.3f} s, not after the last one '
+                                   f'({newest.nanoseconds * 1e-9:.3f} s): dropped (a second publisher, or a '
+                                   f'replay?)', throttle_duration_sec=5.0)
+            return
+        self.pending = (self.pending + [(stamp, msg)])[-PENDING_SCANS:]
 
     def on_pose(self, msg):
         pose = msg.pose.pose
-        self.pose = (pose.position.x, pose.position.y, yaw_of(pose.orientation))
-        self.pose_stamp = rclpy.time.Time.from_msg(msg.header.stamp)
-        if self.path_end is not None and math.dist(self.pose[:2], self.path_end) <= PATH_END_TOLERANCE_M:
-            self.monitor.finish_avoiding()
-            self.path_end = None
+        values = (pose.position.x, pose.position.y, yaw_of(pose.orientation))
+        if not all(math.isfinite(v) for v in values):
+            self.get_logger().warn(f'/slam/pose with a non-finite value {values} ignored', throttle_duration_sec=5.0)
+            return
+        self.pose = values
+        if self.monitor.pose_update(values[:2]):
             self.get_logger().info('avoidance path finished: obstacles ahead may trigger again')
+        stamp = Time.from_msg(msg.header.stamp)
+        timeout = rclpy.duration.Duration(seconds=self.settings.pose_timeout_s)
+        while self.pending and self.pending[0][0] <= stamp:
+            scan_stamp, scan = self.pending.pop(0)
+            if stamp - scan_stamp > timeout:
+                self.get_logger().warn(f'no /slam/pose within {self.settings.pose_timeout_s:g} s of a scan: '
+                                       'scan dropped', throttle_duration_sec=5.0)
+                continue
+            self.use_scan(scan, scan_stamp, values)
 
-    def on_goal(self, msg):
-        self.goal = (msg.pose.position.x, msg.pose.position.y)
-
-    def on_path(self, msg):
-        if msg.poses:
-            end = msg.poses[-1].pose.position
-            self.path_end = (end.x, end.y)
-            self.monitor.start_avoiding([[p.pose.position.x, p.pose.position.y] for p in msg.poses])
-
-    def on_scan(self, msg):
-        if self.pose is None:
-            self.get_logger().warn('no /slam/pose yet: scan ignored', throttle_duration_sec=5.0)
-            return
-        scan_time = rclpy.time.Time.from_msg(msg.header.stamp)
-        if scan_time - self.pose_stamp > self.pose_timeout:
-            self.get_logger().warn(
-                f'/slam/pose is {(scan_time - self.pose_stamp).nanoseconds * 1e-9:.2f} s older than the scan: '
-                f'scan ignored', throttle_duration_sec=5.0)
-            return
+    def use_scan(self, msg, stamp, pose):
+        self.last_scan_stamp = stamp
+        config = self.settings.monitor
+        self.local_map.update(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min, msg.range_max,
+                              config.laser_pose(pose))
+        if self.goal is None or stamp < self.goal_stamp:
+            return  # nothing to avoid yet, or a scan taken before the goal in force was accepted
         points = scan_points_in_base(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min,
-                                     msg.range_max, self.monitor.config)
-        alert = self.monitor.update(points, self.pose, self.goal)
+                                     msg.range_max, config)
+        alert = self.monitor.update(points, pose, self.goal, stamp.nanoseconds * 1e-9)
         if alert is None:
             return
+        self.publish_map()
         out = ObstacleAlert()
         out.header.stamp = msg.header.stamp
         out.header.frame_id = 'map'
         out.d_ro = alert.d_ro
         out.triggered = True
         out.beams_in_range = alert.beams_in_range
-        out.robot_pose.position.x, out.robot_pose.position.y = self.pose[0], self.pose[1]
-        out.robot_pose.orientation.z = math.sin(self.pose[2] / 2.0)
-        out.robot_pose.orientation.w = math.cos(self.pose[2] / 2.0)
+        out.robot_pose.position.x, out.robot_pose.position.y = pose[0], pose[1]
+        out.robot_pose.orientation.z = math.sin(pose[2] / 2.0)
+        out.robot_pose.orientation.w = math.cos(pose[2] / 2.0)
         out.obstacle_points = [Point(x=float(x), y=float(y)) for x, y in alert.obstacle_points]
         self.publisher.publish(out)
-        self.get_logger().info(f'obstacle alert: d_ro={alert.d_ro:.3f} m at ({self.pose[0]:.2f}, '
-                               f'{self.pose[1]:.2f}), {len(out.obstacle_points)} obstacle points')
+        self.get_logger().info(f'obstacle alert: {alert.reason}, d_ro={alert.d_ro:.3f} m at ({pose[0]:.2f}, '
+                               f'{pose[1]:.2f}), {len(out.obstacle_points)} obstacle points')
+
+    def publish_map(self):
+        grid = OccupancyGrid()
+        grid.header.stamp = self.get_clock().now().to_msg()
+        grid.header.frame_id = 'map'
+        grid.info.map_load_time = grid.header.stamp
+        grid.info.resolution = float(self.local_map.resolution_m)
+        grid.info.height, grid.info.width = self.local_map.shape
+        grid.info.origin.position.x, grid.info.origin.position.y = map(float, self.local_map.origin_xy)
+        grid.info.origin.orientation.w = 1.0
+        grid.data = array.array('b', self.local_map.occupancy_grid().tobytes())
+        self.map_publisher.publish(grid)
 
 
 def main(args=None):
