@@ -135,6 +135,8 @@ class MissionMonitor:
             self.unreachable_reason = msg.reason
 
     def _on_safety(self, msg):
+        if msg.reason == 'no command':
+            return  # the controller silent (starting, or stopped by bringup) is no safety event
         if msg.stopped and not self._safety_stopped:
             t = self.status.sim_time if self.status is not None else stamp_s(msg.header)
             pose = self.true_path[-1][1:3] if self.true_path else (self.slam_path[-1][1:3] if self.slam_path
