@@ -226,6 +226,9 @@ def test_stale_scan_stops_the_robot_without_a_new_command(rig):
 
 
 def test_a_second_publisher_sending_all_inf_does_not_release_a_stop(rig, ros_graph):
+    """Here the laser, the bogus publisher and the controller run at real time (10 Hz wall). Stepped as fast as
+    the test can, sim time ran about 10x real time, and the laser's scans, delivered a few steps behind the bogus
+    ones under load, were already older than scan_timeout_s of sim time when they came."""
     bogus = ros_graph.node.create_publisher(LaserScan, '/scan', qos_profile_sensor_data)
     ros_graph.spin_until(lambda: bogus.get_subscription_count() > 0, TIMEOUT, 'the bogus publisher matched')
     wall = ranges_with_wall_ahead(0.2)
@@ -233,12 +236,23 @@ def test_a_second_publisher_sending_all_inf_does_not_release_a_stop(rig, ros_gra
     rig.tick()
     rig.scan(wall)
     assert rig.next_output('the stop') == (0.0, 0.0, 0.0)
-    for step in range(15):              # 1.5 s: every scan of the laser's ages out many times over
+    first = len(rig.outputs)
+    steps = [0]
+
+    def step():
         rig.tick()
         rig.scan(wall)
         # the bogus one sends newer stamps, first just after the laser's, then ahead of the clock
-        rig.scan(CLEAR, publisher=bogus, stamp_offset=0.01 if step < 7 else 0.2)
-        assert rig.command(*WALK) == (0.0, 0.0, 0.0), f'released at step {step}'
+        rig.scan(CLEAR, publisher=bogus, stamp_offset=0.01 if steps[0] < 10 else 0.2)
+        rig.controller.publish(twist(*WALK))
+        steps[0] += 1
+
+    timer = ros_graph.node.create_timer(SCAN_PERIOD, step)
+    # 2 s: every scan of the laser's ages out of the 0.35 s window many times over
+    ros_graph.spin_until(lambda: steps[0] >= 20 and len(rig.outputs) >= first + 20, TIMEOUT, '20 steps at 10 Hz')
+    ros_graph.node.destroy_timer(timer)
+    passed = [velocity(o) for o in rig.outputs[first:] if velocity(o) != (0.0, 0.0, 0.0)]
+    assert not passed, f'released: {passed}\n{rig.process.log_tail(40)}'
     assert rig.states[-1].reason == 'obstacle'
     rig.wait_for_log('2 publishers on /scan')
 
