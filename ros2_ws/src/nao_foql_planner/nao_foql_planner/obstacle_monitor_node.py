@@ -250,7 +250,17 @@ class ObstacleMonitorNode(Node):
         self.map_publisher.publish(grid)
 
 
+def warm_up_local_map():
+    """Compile the map's numba loop (or load it from numba's cache) before the node joins the graph.
+
+    A first compile takes 1-3 s on an idle 2-core machine and far longer under load; paid on the first
+    scan, it once held every alert back while the robot walked on (the safety stop caught it).
+    """
+    LocalMap(LocalMapConfig()).update([math.inf], 0.0, 0.01, 0.02, 5.6, (0.0, 0.0, 0.0))
+
+
 def main(args=None):
+    warm_up_local_map()
     return run_node(ObstacleMonitorNode, 'obstacle_monitor', args)
 
 
