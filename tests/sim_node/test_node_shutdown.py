@@ -2,11 +2,13 @@
 
 Fast DDS keeps a participant's shared memory in /dev/shm (fastrtps_*, with
 sem.fastrtps_* semaphores and *_el lock files). A process killed or aborted
-before its participant is destroyed leaves them behind. The segments a node
+before its participant is destroyed leaves them behind. The entries a node
 created are those it has mapped or open while it runs that did not exist
-before it started; after its exit none of them may be left, except the ports
-this test's own participant still has open (it sends acknowledgements to the
-node's ports: a port segment goes with its last user).
+before it started; after its exit none of them may be left unless a live
+process uses it: this test's own participant writes to the node's ports (a
+port segment goes with its last user), and the ports from 7000 up are shared
+by every Fast DDS process on the machine, whatever its domain, so another
+test may take a port over as soon as the node has let it go.
 """
 import os
 import signal
@@ -43,6 +45,17 @@ def entries_in_use(pid):
     return names
 
 
+def entries_in_use_by_any_process():
+    names = set()
+    for proc in Path('/proc').iterdir():
+        if proc.name.isdigit():
+            try:
+                names |= entries_in_use(proc.name)
+            except OSError:
+                continue   # gone meanwhile, or not ours to read
+    return names
+
+
 def stop_and_check(graph, process, signal_number, existing_before):
     created = entries_in_use(process.pid) - existing_before
     assert any(not name.startswith('sem.') and not name.endswith('_el') for name in created), \
@@ -52,8 +65,7 @@ def stop_and_check(graph, process, signal_number, existing_before):
     assert graph.wait_for_exit(process, timeout=20.0) == 0, process.log_tail(60)
     log = Path(process.log_path).read_text(errors='replace')
     assert 'Traceback' not in log and 'terminate called' not in log, log[-3000:]
-    still_used_here = entries_in_use(os.getpid())   # the test's own participant writes to the node's ports too
-    left = sorted(name for name in created - still_used_here if (SHM / name).exists())
+    left = sorted(name for name in created - entries_in_use_by_any_process() if (SHM / name).exists())
     assert not left, f'{process.name} left its Fast DDS shared memory behind: {left}'
     return log
 

@@ -8,7 +8,6 @@ ahead shows up as a jump, not as a queue of old stamps).
 import math
 import time
 
-import pytest
 from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import DescribeParameters

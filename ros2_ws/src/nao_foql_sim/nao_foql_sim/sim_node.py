@@ -250,16 +250,15 @@ class SimNode(Node):
     def log_permit(self, previous, permit):
         """One line when lockstep starts holding the clock and one when it stops (throttled if it flaps)."""
         config, logger = self._lockstep_config, self.get_logger()
+        fallback_pace = factor_text(fallback_real_time_factor(self.real_time_factor))
         if permit is Permit.COMMANDED:
             logger.info(f'lockstep: /clock now runs at most {config.command_lead_s:g} s of sim time beyond the '
                         f'last /cmd_vel', throttle_duration_sec=LOG_THROTTLE_S)
         elif permit is Permit.NO_COMMANDS and previous is None:
-            logger.info(f'no /cmd_vel yet: /clock runs at {factor_text(fallback_real_time_factor(self.real_time_factor))} '
-                        f'until the first command')
+            logger.info(f'no /cmd_vel yet: /clock runs at {fallback_pace} until the first command')
         elif permit is Permit.NO_COMMANDS:
-            logger.warn(f'no /cmd_vel for {config.lockstep_wait_s:g} s: clock runs on at '
-                        f'{factor_text(fallback_real_time_factor(self.real_time_factor))}, robot stopped by the '
-                        f'watchdog {self.config.command_timeout_s:g} s (sim) after the last command',
+            logger.warn(f'no /cmd_vel for {config.lockstep_wait_s:g} s: clock runs on at {fallback_pace}, robot '
+                        f'stopped by the watchdog {self.config.command_timeout_s:g} s (sim) after the last command',
                         throttle_duration_sec=LOG_THROTTLE_S)
 
     def publish_step(self, ranges):
