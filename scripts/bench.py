@@ -25,6 +25,7 @@ SECTIONS = {
     'fpi': 'nao_fpi_controller.benchmark:bench_fpi',
     'sim': 'nao_foql_sim.simulation:bench_sim',
     'mission': 'mission_bench:bench_mission',
+    'map': 'nao_foql_planner.local_map_benchmark:bench_local_map',
 }
 
 

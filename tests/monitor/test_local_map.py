@@ -261,6 +261,7 @@ def test_a_moving_obstacle_leaves_no_trail():
         centre = (1.0, -0.6 + 0.03 * step)
         scan(local_map, pole_ranges((0.0, 0.0), centre, 0.05, behind=3.0))
         points = local_map.occupied_points((1.0, 0.0), 1.0)
+        # Left behind: at most 4 scans of motion (the clearing) plus the guard (2 cells) beyond its radius.
         trail = np.hypot(points[:, 0] - centre[0], points[:, 1] - centre[1]) > 0.05 + 0.03 * 4 + 0.05
         assert not trail.any(), (step, points[trail])
     assert len(local_map.occupied_points((1.0, 0.6), 0.06)) > 0

@@ -8,7 +8,7 @@ mission, and an obstacle that was misseen or has moved away is cleared, as in
 Nav2's obstacle layer.
 
 Grid. Cells of resolution_m (0.025 m: the planner plans at a 0.32 m safe
-distance and the mission must keep 0.28 m, so cells are 1-2 cm quantities)
+distance and the mission must keep 0.28 m: quantisation must stay at 1-2 cm)
 in a window of size_m (10 m, 400 x 400 cells, 4.64 MB). A cell is addressed by
 its map-frame index (floor(x / resolution), floor(y / resolution)), so a point
 on a boundary belongs to the cell above it, and it keeps that index for ever:
@@ -55,10 +55,20 @@ shows it free if it was seen once, the fourth if seen more often (0.4 s at
 10 Hz); a free cell is free after one scan. The grazing rules were measured
 by walking a laser (667 beams, 1 cm noise) past the shipped scenarios' objects
 at 1 cm per scan along 6 lines each, 2 seeds, and by standing for 60 scans at
-48 poses next to the paper's cylinder and box, counting the true surface
+53 poses next to the paper's cylinder and box, counting the true surface
 cells (cells holding a point of an object's outline) that were ever occupied
 and later not (tests/monitor/test_local_map.py does the paper part):
-VARIANTS_TABLE
+
+    rule for a cell holding a return             walks eroding  standing eroding
+                                                 (max cells)    (max cells)
+    every beam entering it lowers it (but a hit)   36/36 (21)     51/53 (51)
+      the same, guard_cells 2                      12/36 (6)      24/53 (25)
+    only the beam pointing at it, guard 2           1/36 (1)      18/53 (6)
+    the beams on both sides of it, guard 0         32/36 (3)      36/53 (7)
+      the same, guard 1                             5/36 (1)       5/53 (1)
+      the same, guard 2 (the defaults)              0/36           0/53
+
+With the defaults no occupied cell's return lay farther than 5 cm from a surface.
 
 Queries: `occupied_points` (the returns of the occupied cells, optionally
 within a radius), `distance_to_occupied` (a k-d tree of them, rebuilt once
@@ -66,12 +76,18 @@ after each change), `occupancy_grid` (nav_msgs/OccupancyGrid data),
 `mark_reported` / `is_reported` / `clear_reported` (an occupied cell that
 stops being occupied loses its flag), `reset`.
 
-Cost (scripts/bench.py section `map`): BENCH_NUMBERS
+Cost (scripts/bench.py section `map`, 2 shared cores): a 667-beam scan in a
+room, walked at 1 cm per scan so that the window re-centres 31 times in 1660
+scans, takes 0.91 ms median, 1.29 ms p99 (max 1.56) on a quiet machine, and
+1.18 / 1.94 ms in a run with other work on the cores; the traversal is about
+0.5 ms of it, the pass over the remembered returns under 0.05 ms. The cost
+depends on the beams and the clearing range, never on the mission's length.
 The scan loop is compiled by numba and cached next to this file
-(__pycache__, or NUMBA_CACHE_DIR): the first start after an install or an
-edit compiles it (COMPILE_NUMBERS); later starts load it. Two processes
-compiling into an empty cache at once both work and leave a usable cache
-(tested).
+(__pycache__, or NUMBA_CACHE_DIR): the first update after an install or an
+edit of this file compiles it, about 2 s (plus 0.5-0.7 s to import numba and
+scipy); later starts load it in 0.2-0.25 s (numba's own first-call cost). Two
+processes compiling into an empty cache at once (the monitor and the planner
+on a fresh install) both work and leave a cache a third one loads (tested).
 
 For the nodes (nothing here imports rclpy):
 - the owner calls update(scan.ranges, scan.angle_min, scan.angle_increment,
@@ -274,7 +290,8 @@ def _integrate_scan(ranges, angle_min, angle_increment, range_min, range_max, la
             offset_y = hit_y[stored_row, stored_col] - laser_y
             bearing = math.atan2(offset_y, offset_x) - laser_yaw - middle
             bearing = math.atan2(math.sin(bearing), math.cos(bearing))
-            beam = int(math.floor(bearing / angle_increment + 0.5 * (beams - 1)))  # the return lies between beam and beam + 1
+            # The return lies between beam and beam + 1.
+            beam = int(math.floor(bearing / angle_increment + 0.5 * (beams - 1)))
             distance = math.hypot(offset_x, offset_y)
             if 0 <= beam < beams - 1 and distance < free_lengths[beam] and distance < free_lengths[beam + 1]:
                 log_odds[stored_row, stored_col] = max(log_odds[stored_row, stored_col] - miss_log_odds, min_log_odds)

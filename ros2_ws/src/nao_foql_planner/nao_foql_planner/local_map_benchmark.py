@@ -25,32 +25,31 @@ RANGE_NOISE_M = 0.01
 ROOM_CORNERS = ((-1.5, -2.5), (5.5, -2.5), (5.5, 2.5), (-1.5, 2.5))
 POLES = ((0.6, -0.01, 0.05), (2.5, 1.2, 0.08), (3.8, -1.0, 0.1), (1.5, 1.8, 0.04))  # x, y, radius
 BOXES = ((1.17, -0.29, 0.05, 0.09), (3.0, 0.3, 0.2, 0.15), (4.6, 1.5, 0.3, 0.3))     # x, y, half sizes
-LOOP = ((-0.8, -1.8), (4.8, -1.8), (4.8, 0.9), (-0.8, 0.9))  # clear of every obstacle by >= 0.4 m
+LOOP = ((-0.8, -1.8), (4.8, -1.8), (4.8, 0.9), (-0.8, 0.9))  # clear of every obstacle by >= 0.2 m
 
 
 def room_segments() -> np.ndarray:
     """(K, 2, 2) wall and box edges."""
     segments = [(ROOM_CORNERS[i], ROOM_CORNERS[(i + 1) % 4]) for i in range(4)]
     for x, y, half_x, half_y in BOXES:
-        corners = [(x - half_x, y - half_y), (x + half_x, y - half_y), (x + half_x, y + half_y), (x - half_x, y + half_y)]
+        corners = [(x - half_x, y - half_y), (x + half_x, y - half_y), (x + half_x, y + half_y),
+                   (x - half_x, y + half_y)]
         segments += [(corners[i], corners[(i + 1) % 4]) for i in range(4)]
     return np.array(segments, dtype=float)
 
 
-def room_ranges(origin, yaw, rng, segments=None) -> np.ndarray:
-    """Ranges of one scan from origin (x, y) heading yaw: first surface, +inf beyond RANGE_MAX, noisy."""
-    segments = room_segments() if segments is None else segments
+def room_ranges(origin, yaw, rng, segments) -> np.ndarray:
+    """Ranges of one scan from origin (x, y) heading yaw: first surface of segments or POLES, +inf beyond RANGE_MAX."""
     angles = yaw + ANGLE_MIN + ANGLE_INCREMENT * np.arange(BEAMS)
     directions = np.column_stack([np.cos(angles), np.sin(angles)])
     origin = np.asarray(origin, dtype=float)
-    hits = np.full(BEAMS, np.inf)
     starts, edges = segments[:, 0] - origin, segments[:, 1] - segments[:, 0]
     denominator = directions[:, None, 0] * edges[None, :, 1] - directions[:, None, 1] * edges[None, :, 0]
     with np.errstate(divide='ignore', invalid='ignore'):
         t = (starts[None, :, 0] * edges[None, :, 1] - starts[None, :, 1] * edges[None, :, 0]) / denominator
         u = (starts[None, :, 0] * directions[:, None, 1] - starts[None, :, 1] * directions[:, None, 0]) / denominator
     valid = (t >= 0) & (u >= 0) & (u <= 1)
-    hits = np.minimum(hits, np.where(valid, t, np.inf).min(axis=1))
+    hits = np.where(valid, t, np.inf).min(axis=1)
     for x, y, radius in POLES:
         offset = origin - (x, y)
         half_b = directions @ offset
@@ -79,7 +78,8 @@ import numpy as np
 started = time.perf_counter()
 from nao_foql_planner.local_map import LocalMap
 imported = time.perf_counter()
-LocalMap().update(np.full({BEAMS}, 2.0), {ANGLE_MIN!r}, {ANGLE_INCREMENT!r}, {RANGE_MIN!r}, {RANGE_MAX!r}, (0.0, 0.0, 0.0))
+LocalMap().update(np.full({BEAMS}, 2.0), {ANGLE_MIN!r}, {ANGLE_INCREMENT!r}, {RANGE_MIN!r}, {RANGE_MAX!r},
+                  (0.0, 0.0, 0.0))
 print(1e3 * (imported - started), 1e3 * (time.perf_counter() - imported))
 '''
 
