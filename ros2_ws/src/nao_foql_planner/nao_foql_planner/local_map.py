@@ -78,13 +78,12 @@ stops being occupied loses its flag), `reset`.
 
 Cost (scripts/bench.py section `map`, 2 shared cores): a 667-beam scan in a
 room, walked at 1 cm per scan so that the window re-centres 31 times in 1660
-scans, takes 0.91 ms median, 1.29 ms p99 (max 1.56) on a quiet machine, and
-1.18 / 1.94 ms in a run with other work on the cores; the traversal is about
-0.5 ms of it, the pass over the remembered returns under 0.05 ms. The cost
+scans, took 0.65-1.18 ms median and 0.96-1.94 ms p99 over three runs (the
+larger with other work on the cores); the traversal is about 0.5 ms of it, the pass over the remembered returns under 0.05 ms. The cost
 depends on the beams and the clearing range, never on the mission's length.
 The scan loop is compiled by numba and cached next to this file
 (__pycache__, or NUMBA_CACHE_DIR): the first update after an install or an
-edit of this file compiles it, about 2 s (plus 0.5-0.7 s to import numba and
+edit of this file compiles it, 1.2-2.0 s (plus 0.4-0.7 s to import numba and
 scipy); later starts load it in 0.2-0.25 s (numba's own first-call cost). Two
 processes compiling into an empty cache at once (the monitor and the planner
 on a fresh install) both work and leave a cache a third one loads (tested).
