@@ -26,6 +26,7 @@ SECTIONS = {
     'sim': 'nao_foql_sim.simulation:bench_sim',
     'mission': 'mission_bench:bench_mission',
     'map': 'nao_foql_planner.local_map_benchmark:bench_local_map',
+    'sim_lockstep': 'nao_foql_sim.lockstep_bench:bench_lockstep',
 }
 
 
