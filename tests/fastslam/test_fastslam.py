@@ -31,7 +31,7 @@ def state(slam):
 @pytest.mark.parametrize('field, value', [
     ('particles', 0), ('particles', 2.5), ('particles', True), ('q', -0.01), ('q', math.nan),
     ('range_std', 0.0), ('bearing_std', -1.0), ('association_gate', 0.0), ('new_landmark_gate', 5.0),
-    ('confirm_observations', 0), ('provisional_miss_limit', 0), ('resample_threshold', 1.5),
+    ('confirm_observations', 0), ('max_evidence', 0), ('resample_threshold', 1.5),
     ('resample_threshold', -0.1), ('laser_offset', (0.0, 0.0)), ('laser_offset', (0.0, math.inf, 0.0)),
     ('initial_pose', 'origin'), ('sensor_max_range', 0.0), ('sensor_fov', 7.0), ('visibility_margin_m', -0.1),
     ('initial_landmark_capacity', 0), ('seed', -1),
@@ -139,17 +139,90 @@ def test_landmark_capacity_grows_beyond_the_initial_slots():
 
 
 def test_spurious_landmark_is_pruned_and_confirmed_one_kept():
-    config = FastSlamConfig(particles=10, confirm_observations=3, provisional_miss_limit=3)
-    slam = FastSlam(config)
+    """Table 13.3: seen once (tau = 1), then missed twice while in view (tau = -1): removed."""
+    slam = FastSlam(FastSlamConfig(particles=10))
     real, spurious = [1.0, 0.5], [2.0, -0.5]
     slam.update(observe([0, 0, 0], [real, spurious]))
-    for _ in range(3):
-        slam.update(observe([0, 0, 0], [real]))
-    assert [lm.observations for lm in slam.landmarks(include_provisional=True)] == [4]
-    for _ in range(10):
-        slam.update(observe([0, 0, 0], [spurious]))
+    slam.update(observe([0, 0, 0], [real]))
+    assert [lm.evidence for lm in slam.landmarks(include_provisional=True)] == [2, 0]
+    slam.update(observe([0, 0, 0], [real]))
     kept = slam.landmarks(include_provisional=True)
-    assert np.linalg.norm(kept[0].position - real) < 1e-6 and kept[0].observations == 4
+    assert len(kept) == 1 and np.linalg.norm(kept[0].position - real) < 1e-6
+    assert kept[0].observations == 3 and kept[0].evidence == 3
+
+
+def one_particle_with(landmarks):
+    """A filter with one particle and no motion noise that has seen landmarks [x, y] from the origin once."""
+    slam = FastSlam(FastSlamConfig(particles=1, q=0.0))
+    slam.update(observe([0, 0, 0], landmarks), np.tile(NOISE, (len(landmarks), 1, 1)))
+    return slam
+
+
+def association_distance(landmark, observation):
+    """Squared Mahalanobis distance under S = H P H^T + R (one particle: no pose uncertainty to add)."""
+    z, jacobian = predict_observations(np.zeros(3), landmark.position)
+    innovation = np.asarray(observation, dtype=float) - z
+    innovation[1] = wrap_angle(innovation[1])
+    return innovation @ np.linalg.solve(jacobian @ landmark.covariance @ jacobian.T + NOISE, innovation)
+
+
+def at_distance(landmark, squared_distance):
+    """An observation straight behind the landmark (range only) at the given squared Mahalanobis distance."""
+    z, _ = predict_observations(np.zeros(3), landmark.position)
+    unit = association_distance(landmark, z + [1.0, 0.0])
+    return z + [math.sqrt(squared_distance / unit), 0.0]
+
+
+def observations_per_landmark(slam):
+    return [lm.observations for lm in slam.landmarks(include_provisional=True)]
+
+
+@pytest.mark.parametrize('nearer', [0, 1])
+def test_an_observation_inside_the_gate_of_two_landmarks_takes_the_more_likely(nearer):
+    slam = one_particle_with([[1.5, 0.0], [1.56, 0.0]])
+    first, second = slam.landmarks(include_provisional=True)
+    observation = [1.52, 0.0] if nearer == 0 else [1.54, 0.0]
+    distances = [association_distance(first, observation), association_distance(second, observation)]
+    assert max(distances) < slam.config.association_gate, 'both landmarks must be candidates'
+    assert np.argmin(distances) == nearer
+    slam.update([observation], [NOISE])
+    expected = [1, 1]
+    expected[nearer] = 2
+    assert observations_per_landmark(slam) == expected
+
+
+@pytest.mark.parametrize('fraction, matched', [(0.99, True), (1.01, False)])
+def test_the_association_gate_decides_a_match(fraction, matched):
+    """Just inside the gate: matched. Just outside (but inside the new-landmark gate): neither matched nor new."""
+    slam = one_particle_with([[1.5, 0.0]])
+    landmark = slam.landmarks(include_provisional=True)[0]
+    observation = at_distance(landmark, fraction * slam.config.association_gate)
+    assert association_distance(landmark, observation) == pytest.approx(fraction * slam.config.association_gate)
+    assert 4.0 * slam.config.association_gate > slam.config.new_landmark_gate, 'a gate 4x as wide would match it'
+    slam.update([observation], [NOISE])
+    assert observations_per_landmark(slam) == ([2] if matched else [1]), 'and no new landmark either way'
+
+
+@pytest.mark.parametrize('fraction, new', [(0.99, False), (1.01, True)])
+def test_the_new_landmark_gate_decides_a_new_landmark(fraction, new):
+    slam = one_particle_with([[1.5, 0.0]])
+    landmark = slam.landmarks(include_provisional=True)[0]
+    slam.update([at_distance(landmark, fraction * slam.config.new_landmark_gate)], [NOISE])
+    assert observations_per_landmark(slam) == ([1, 1] if new else [1])
+
+
+def test_two_observations_of_one_scan_never_take_the_same_landmark():
+    """The first observation (behind the landmark) takes it; the second (as far in front) must not update it too."""
+    slam = one_particle_with([[1.5, 0.0]])
+    landmark = slam.landmarks(include_provisional=True)[0]
+    behind = at_distance(landmark, 1.0)
+    in_front = 2.0 * predict_observations(np.zeros(3), landmark.position)[0] - behind
+    assert association_distance(landmark, in_front) == pytest.approx(1.0)
+    slam.update([behind, in_front], [NOISE, NOISE])
+    updated = slam.landmarks(include_provisional=True)
+    assert len(updated) == 1, 'the second is too near for a new landmark'
+    assert updated[0].observations == 2
+    assert updated[0].position[0] > landmark.position[0] + 0.005, 'moved toward the first observation only'
 
 
 def test_provisional_landmarks_are_hidden_unless_asked_for():
@@ -261,3 +334,25 @@ def test_candidate_prefilter_keeps_every_pair_inside_the_new_landmark_gate():
                 assert (particle, k, slot) in kept
     assert inside > 0
     assert len(kept) < slam._active.sum() * len(scan), 'the prefilter should also drop far pairs'
+
+
+def test_reconfigure_takes_the_gates_and_refuses_the_rest_naming_them():
+    slam = FastSlam(FastSlamConfig(particles=5))
+    slam.update(observe([0, 0, 0], [[1.0, 0.0]]))
+    wider = dataclasses.replace(slam.config, association_gate=12.0, new_landmark_gate=30.0)
+    slam.reconfigure(wider)
+    assert slam.config == wider and len(slam.landmarks(include_provisional=True)) == 1
+    with pytest.raises(ValueError, match='particles, q'):
+        slam.reconfigure(dataclasses.replace(wider, particles=6, q=0.5))
+    with pytest.raises(ValueError, match='config'):
+        slam.reconfigure({'association_gate': 5.0})
+    assert slam.config == wider
+
+
+def test_malformed_coverage_raises_value_error():
+    from nao_fastslam.scan_landmarks import ScanCoverage
+    slam = FastSlam(FastSlamConfig(particles=5))
+    with pytest.raises(ValueError, match='coverage'):
+        slam.update(np.zeros((0, 2)), None, ScanCoverage(0.0, 0.0, np.ones(5)))
+    with pytest.raises(ValueError, match='coverage'):
+        slam.update(np.zeros((0, 2)), None, ScanCoverage(0.0, 0.01, np.ones((2, 5))))

@@ -2,8 +2,8 @@
 
 The state lives in arrays, not in per-particle objects: poses (3, M), log
 weights (M,), and for L landmark slots per particle the EKF means (2, M, L),
-covariances (2, 2, M, L), ids, match and miss counters and an `active` mask
-(M, L). L grows (at least doubling) when a particle needs more slots.
+covariances (2, 2, M, L), ids, match counters, existence evidence and an
+`active` mask (M, L). L grows (at least doubling) when a particle needs more slots.
 Resampling gathers particles with np.take and fancy indexing, which copy, so resampled
 particles never share landmark state. Components come first, as in models.py.
 
@@ -16,6 +16,15 @@ exactly the sequential FastSLAM update, without a Python loop over particles.
 An observation beyond `new_landmark_gate` of all of a particle's landmarks
 starts a new one; one between the two gates only weighs the particle.
 
+Every landmark carries an existence counter (Probabilistic Robotics, Thrun,
+Burgard and Fox, table 13.3, tau): +1 when matched, -1 when it lies in the
+perceptual range but is not matched; below zero it is removed from that
+particle. The perceptual range is the field of view and range less margins
+and, when the scan's coverage is given, only where the beams reached the
+landmark: one hidden behind something nearer, or under unknown beams, is not
+missed. The counter is capped (max_evidence), so a landmark that is gone
+leaves after at most max_evidence + 1 scans that should have seen it.
+
 Association distances add the pose uncertainty of the particle cloud to the
 FastSLAM 1.0 innovation covariance S = H P H^T + R: a close landmark is seen so
 precisely that a particle's pose error of a centimetre would otherwise push
@@ -27,7 +36,7 @@ finds possibly inside the new-landmark gate get exact terms, so an update costs
 about K L box tests plus exact work on roughly M K pairs.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
@@ -39,6 +48,7 @@ from nao_fastslam.models import (expected_observations, landmark_from_observatio
 
 LOG_2PI = math.log(2.0 * math.pi)
 PREFILTER_SCALE = 2.0
+RUNTIME_FIELDS = ('association_gate', 'new_landmark_gate')  # reconfigure() may change these while running
 
 
 @dataclass(frozen=True)
@@ -51,14 +61,14 @@ class FastSlamConfig:
     bearing_std: float = 0.01  # [rad]
     association_gate: float = 9.21  # squared Mahalanobis distance; chi-square, 2 dof, 99 %
     new_landmark_gate: float = 18.42  # chi-square, 2 dof, 99.99 %: farther from every landmark = new landmark
-    confirm_observations: int = 3  # matches after which a landmark is permanent
-    provisional_miss_limit: int = 3  # misses in view after which a provisional landmark is pruned
+    confirm_observations: int = 3  # matches after which a landmark is published (landmarks())
+    max_evidence: int = 20  # cap of the existence counter: a vanished landmark goes after max_evidence + 1 misses
     resample_threshold: float = 0.5  # resample when the effective sample size < this fraction of particles
     laser_offset: tuple = (0.0, 0.0, 0.0)  # base_link -> laser [x, y, yaw]
     sensor_max_range: float = 5.6  # [m]
     sensor_fov: float = math.radians(240.0)  # total field of view, centred on the laser x axis [rad]
     visibility_margin_m: float = 0.3  # a landmark counts as missed only this far inside the range limit
-    visibility_margin_rad: float = 0.1  # ... and this far inside the field of view
+    visibility_margin_rad: float = 0.1  # ... and the field of view (with a scan's coverage, see _in_view)
     initial_pose: tuple = (0.0, 0.0, 0.0)  # map frame origin is the start pose
     initial_landmark_capacity: int = 8
     seed: int | None = 0
@@ -77,7 +87,7 @@ class FastSlamConfig:
             raise ValueError(f'resample_threshold must be in [0, 1], got {self.resample_threshold!r}')
         if self.sensor_fov > 2.0 * math.pi:
             raise ValueError(f'sensor_fov must be in (0, 2 pi] rad, got {self.sensor_fov!r}')
-        for name in ('confirm_observations', 'provisional_miss_limit', 'initial_landmark_capacity'):
+        for name in ('confirm_observations', 'max_evidence', 'initial_landmark_capacity'):
             _require_int(self, name, minimum=1)
         for name in ('laser_offset', 'initial_pose'):
             _require_pose(name, getattr(self, name))
@@ -116,6 +126,7 @@ class LandmarkEstimate:
     position: np.ndarray  # (2,) map frame [m]
     covariance: np.ndarray  # (2, 2) [m^2]
     observations: int  # times matched, the creating observation included
+    evidence: int  # existence counter (table 13.3's tau)
 
 
 class FastSlam:
@@ -131,6 +142,16 @@ class FastSlam:
     def config(self) -> FastSlamConfig:
         return self._config
 
+    def reconfigure(self, config: FastSlamConfig) -> None:
+        """Take a config that differs from the current one only in RUNTIME_FIELDS, which shape no state."""
+        if not isinstance(config, FastSlamConfig):
+            raise ValueError(f'config must be a FastSlamConfig, got {type(config).__name__}')
+        fixed = [field.name for field in fields(FastSlamConfig) if field.name not in RUNTIME_FIELDS]
+        changed = [name for name in fixed if getattr(config, name) != getattr(self._config, name)]
+        if changed:
+            raise ValueError(f'{", ".join(changed)} cannot change while the filter runs')
+        self._config = config
+
     def reset(self, pose=None) -> None:
         """Return to the just-constructed state (same seed), all particles at `pose` or the configured initial pose."""
         config = self._config
@@ -144,7 +165,7 @@ class FastSlam:
         self._active = np.zeros((particles, capacity), dtype=bool)
         self._ids = np.full((particles, capacity), -1, dtype=np.int64)
         self._matches = np.zeros((particles, capacity), dtype=np.int64)
-        self._misses = np.zeros((particles, capacity), dtype=np.int64)
+        self._evidence = np.zeros((particles, capacity), dtype=np.int64)
         self._next_id = 0
         self._best = 0
         motion_seed, resampling_seed = np.random.SeedSequence(config.seed).spawn(2)
@@ -171,25 +192,33 @@ class FastSlam:
             return False
         return self.predict(relative_pose(previous_pose, pose))
 
-    def update(self, observations, covariances=None) -> bool:
+    def update(self, observations, covariances=None, coverage=None) -> bool:
         """Correct with K laser observations [range, bearing] (K, 2), laser frame, and their covariances (K, 2, 2).
 
-        covariances=None uses diag(range_std^2, bearing_std^2) for all. K = 0 leaves the state unchanged.
+        covariances=None uses diag(range_std^2, bearing_std^2) for all.
+        coverage (scan_landmarks.ScanCoverage: angle_min, angle_increment and
+        per beam the range it saw free space to) limits where landmarks count
+        as missed; None: everywhere in the field of view and range. K = 0
+        changes only the existence counters of the landmarks missed.
         """
         observations, noise = self._checked_observations(observations, covariances)
         if observations is None:
             return False
+        reach = _checked_reach(coverage, self._config.visibility_margin_rad)
+        laser = sensor_poses(self._poses, self._config.laser_offset)
+        in_view = self._active & self._in_view(expected_observations(laser[:, :, None], self._means), reach)
         count = observations.shape[1]
         if count == 0:
+            self._count_evidence(in_view, np.zeros(self._active.shape, dtype=bool))
             return True
-        laser = sensor_poses(self._poses, self._config.laser_offset)
-        in_view = self._active & self._in_view(expected_observations(laser[:, :, None], self._means))
         pairs = self._candidate_pairs(laser, self.estimate()[1], observations, noise)
         match = self._associate(pairs, count)
         nearest = self._nearest_within_new_landmark_gate(pairs, count)
         self._log_weights += self._log_likelihood_of_scan(match, nearest, pairs, noise)
         self._update_matched(match, pairs)
-        self._prune(in_view, match, pairs)
+        matched = np.zeros(self._active.shape, dtype=bool)
+        matched.reshape(-1, copy=False)[pairs.flat[match[match >= 0]]] = True
+        self._count_evidence(in_view, matched)
         self._add_landmarks((match < 0) & (nearest < 0), laser, observations, noise)
         self._resample_if_degenerate()
         return True
@@ -223,7 +252,8 @@ class FastSlam:
         slots = slots[np.argsort(self._ids[particle, slots])]
         return [LandmarkEstimate(id=int(self._ids[particle, slot]), position=self._means[:, particle, slot].copy(),
                                  covariance=self._covariances[:, :, particle, slot].copy(),
-                                 observations=int(self._matches[particle, slot])) for slot in slots]
+                                 observations=int(self._matches[particle, slot]),
+                                 evidence=int(self._evidence[particle, slot])) for slot in slots]
 
     def particles(self) -> np.ndarray:
         """Copy of the particle poses, one [x, y, theta] row per particle (M, 3)."""
@@ -260,11 +290,22 @@ class FastSlam:
             raise ValueError('covariances must be symmetric positive definite 2x2 matrices')
         return observations.T.copy(), np.moveaxis(covariances, 0, -1).copy()
 
-    def _in_view(self, expected):
-        """Landmark slots (M, L) that the laser should have seen, from their expected [range, bearing]."""
+    def _in_view(self, expected, reach):
+        """Landmark slots (M, L) that the laser should have seen, from their expected [range, bearing].
+
+        With a scan's reach, only where every beam within visibility_margin_rad
+        of the bearing saw free space (reach > 0) to within visibility_margin_m
+        of the landmark (whose surface is nearer than its centre by its radius):
+        a landmark hidden behind something nearer, or under unknown beams, is
+        not missed.
+        """
         config = self._config
-        return ((expected[0] < config.sensor_max_range - config.visibility_margin_m)
-                & (np.abs(expected[1]) < 0.5 * config.sensor_fov - config.visibility_margin_rad))
+        in_view = ((expected[0] < config.sensor_max_range - config.visibility_margin_m)
+                   & (np.abs(expected[1]) < 0.5 * config.sensor_fov - config.visibility_margin_rad))
+        if reach is not None:
+            seen = reach(expected[1])
+            in_view &= (seen > 0.0) & (seen >= expected[0] - config.visibility_margin_m)
+        return in_view
 
     def _candidate_pairs(self, laser, pose_covariance, observations, noise):
         """Exact innovation terms of the pairs that may lie inside the new-landmark gate.
@@ -379,14 +420,11 @@ class FastSlam:
         self._flat_covariances()[:, :, flat] = prior - _congruence(gain, innovation_covariance)
         self._matches.reshape(-1, copy=False)[flat] += 1
 
-    def _prune(self, in_view, match, pairs):
-        """Count misses of landmarks in view but unmatched; drop provisional ones missed too often."""
-        matched = np.zeros(self._active.shape, dtype=bool)
-        matched.reshape(-1, copy=False)[pairs.flat[match[match >= 0]]] = True
-        self._misses += in_view & ~matched
-        config = self._config
-        dropped = (self._active & (self._matches < config.confirm_observations)
-                   & (self._misses >= config.provisional_miss_limit))
+    def _count_evidence(self, in_view, matched):
+        """Table 13.3: tau + 1 if matched, - 1 if in the perceptual range but not matched; remove below zero."""
+        self._evidence += matched.astype(np.int64) - (in_view & ~matched)
+        np.minimum(self._evidence, self._config.max_evidence, out=self._evidence)
+        dropped = self._active & (self._evidence < 0)
         self._active &= ~dropped
         self._ids[dropped] = -1
 
@@ -407,7 +445,7 @@ class FastSlam:
         self._covariances[:, :, particle, slot] = _congruence(jacobian, noise[:, :, observation])
         self._ids[particle, slot] = ids[observation]
         self._matches[particle, slot] = 1
-        self._misses[particle, slot] = 0
+        self._evidence[particle, slot] = 1
         self._active[particle, slot] = True
 
     def _ensure_capacity(self, required):
@@ -422,7 +460,7 @@ class FastSlam:
         self._active = np.concatenate([self._active, np.zeros((particles, extra), dtype=bool)], axis=1)
         self._ids = np.concatenate([self._ids, np.full((particles, extra), -1, dtype=np.int64)], axis=1)
         self._matches = np.concatenate([self._matches, np.zeros((particles, extra), dtype=np.int64)], axis=1)
-        self._misses = np.concatenate([self._misses, np.zeros((particles, extra), dtype=np.int64)], axis=1)
+        self._evidence = np.concatenate([self._evidence, np.zeros((particles, extra), dtype=np.int64)], axis=1)
 
     def _resample_if_degenerate(self):
         """Resample (systematic) when the effective sample size drops below resample_threshold * M."""
@@ -437,7 +475,7 @@ class FastSlam:
             self._active = self._active[indices]
             self._ids = self._ids[indices]
             self._matches = self._matches[indices]
-            self._misses = self._misses[indices]
+            self._evidence = self._evidence[indices]
             self._log_weights = np.zeros(self._config.particles)
             best = int(np.flatnonzero(indices == best)[0])
         self._best = best
@@ -459,6 +497,31 @@ class FastSlam:
         finally:
             self._resampling_state = np.random.get_state()
             np.random.set_state(outer_state)
+
+
+def _checked_reach(coverage, half_width):
+    """None, or reach(bearings): the least range seen by the beams within half_width [rad] of each bearing.
+
+    Bearings map onto the scan's beams (wrapped, so that reversed and 360
+    degree scans work); beyond either end of the scan nothing is seen: reach 0.
+    """
+    if coverage is None:
+        return None
+    angle_min, increment = float(coverage.angle_min), float(coverage.angle_increment)
+    ranges = np.asarray(coverage.reach, dtype=float)
+    if not (math.isfinite(angle_min) and math.isfinite(increment) and increment != 0.0) or ranges.ndim != 1:
+        raise ValueError(f'coverage must have a finite angle_min, a finite non-zero angle_increment and 1-D reach, '
+                         f'got {angle_min!r}, {increment!r}, shape {ranges.shape}')
+    width = math.ceil(half_width / abs(increment))
+    padded = np.pad(np.where(np.isnan(ranges), 0.0, ranges), width)
+    window_min = np.lib.stride_tricks.sliding_window_view(padded, 2 * width + 1).min(axis=-1)
+
+    def reach(bearings):
+        beam = np.rint(np.mod((bearings - angle_min) * math.copysign(1.0, increment), 2.0 * math.pi)
+                       / abs(increment)).astype(np.int64)
+        return np.where(beam < len(ranges), window_min[np.minimum(beam, len(ranges) - 1)], 0.0)
+
+    return reach
 
 
 class _Pairs(NamedTuple):

@@ -1,17 +1,31 @@
 """Pole-like landmarks from a 2-D laser scan, as range-bearing observations for FastSLAM.
 
-The scan is given as plain arrays (the fields of sensor_msgs/LaserScan). Beams
-that are not finite (REP 117: +inf no return, -inf too close, NaN invalid) or
-outside [range_min, range_max) carry no return. Contiguous returns whose ranges do not
-jump by more than a threshold form a cluster; a cluster is a landmark candidate
-if it has enough beams, a plausible width for a pole or small box, and is seen
-whole: clusters touching either end of the scan, or next to a closer return
-(partly hidden behind something), are rejected because their centre would be
-biased.
+The scan is given as plain arrays (the fields of sensor_msgs/LaserScan). Each
+beam is, after REP 117: a return (range_min <= r <= range_max); no return
+within range (+inf or above range_max: free as far as the laser sees); or
+unknown (NaN, -inf, or below range_min such as the 0.0 of a failed reading:
+an erroneous reading that says nothing).
+
+Contiguous returns whose ranges do not jump by more than a threshold form a
+cluster. A cluster is a landmark (a pole or a small box standing in the open),
+not a piece of a wall, only if it is
+- seen whole: it touches neither end of the scan;
+- free-standing: the beam just beyond each of its ends has no return, or
+  returns from farther away (the background), and the surface there does not
+  keep receding (the next beam is not farther again by half that jump or more:
+  a wall seen at a grazing angle, broken up by range jumps). A nearer neighbour
+  (an occluder) or an unknown one leaves the cluster's extent unknown;
+- compact: the largest distance between any two of its points, depth
+  included, is within [min_width_m, max_width_m];
+- convex toward the sensor: its middle does not lie behind the chord between
+  its end points by more than max_concavity_m (an inside corner).
 
 A landmark is modelled as a circle: the observation is the centre, behind the
 visible surface by the radius (the scenario's radius if given, else estimated
 from the cluster's width).
+
+The scan also says where a landmark would have been seen (ScanCoverage): the
+filter counts a landmark as missed only where the beams reached it.
 """
 import math
 from dataclasses import dataclass
@@ -20,6 +34,9 @@ from typing import NamedTuple
 import numpy as np
 
 RADIUS_REFINEMENT_STEPS = 3
+RECEDING_FRACTION = 0.5  # beyond a jump, a further rise of this fraction of it: a receding wall, not a background
+
+UNKNOWN, RETURN, NO_RETURN = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -28,14 +45,15 @@ class ScanLandmarkConfig:
 
     jump_threshold_m: float = 0.1  # range jump between neighbouring beams that separates clusters
     min_beams: int = 2
-    min_width_m: float = 0.01  # chord between the cluster's end points
+    min_width_m: float = 0.01  # largest distance between two points of the cluster
     max_width_m: float = 0.4
+    max_concavity_m: float = 0.05  # the middle may lie this far behind the end points' chord (range noise)
     landmark_radius_m: float | None = None  # None: estimate each cluster's radius from its width
     range_std: float = 0.03  # standard deviation of the centre's range [m]
     bearing_std: float = 0.01  # ... and of its bearing [rad]
 
     def __post_init__(self):
-        for name in ('jump_threshold_m', 'max_width_m', 'range_std', 'bearing_std'):
+        for name in ('jump_threshold_m', 'max_width_m', 'max_concavity_m', 'range_std', 'bearing_std'):
             _require_positive(name, getattr(self, name))
         if not (isinstance(self.min_width_m, (int, float)) and math.isfinite(self.min_width_m)
                 and 0.0 <= self.min_width_m <= self.max_width_m):
@@ -54,11 +72,24 @@ def _require_positive(name, value):
         raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
 
 
+class ScanCoverage(NamedTuple):
+    """How far each beam saw free space: its return's range, range_max with no return, 0 where unknown.
+
+    A scan with no return at all covers nothing: a blind or disconnected laser
+    reports exactly that, and a real room always returns something.
+    """
+
+    angle_min: float
+    angle_increment: float
+    reach: np.ndarray  # (N,) [m]
+
+
 class ScanObservations(NamedTuple):
     """Observations in the laser frame, ordered by beam; unpack straight into FastSlam.update(*...)."""
 
     observations: np.ndarray  # (K, 2) [range, bearing] of landmark centres
     covariances: np.ndarray  # (K, 2, 2)
+    coverage: ScanCoverage
 
 
 def extract_landmarks(ranges, angle_min, angle_increment, range_min, range_max,
@@ -73,21 +104,37 @@ def extract_landmarks(ranges, angle_min, angle_increment, range_min, range_max,
     if not (math.isfinite(range_min) and math.isfinite(range_max) and 0.0 <= range_min < range_max):
         raise ValueError(f'range_min and range_max must satisfy 0 <= range_min < range_max, '
                          f'got {range_min!r}, {range_max!r}')
+    kinds = _beam_kinds(ranges, range_min, range_max)
     angles = angle_min + angle_increment * np.arange(len(ranges))
-    observations = [observation for observation in
-                    (_centre(ranges, angles, beams, abs(angle_increment), config)
-                     for beams in _clusters(ranges, range_min, range_max, config))
-                    if observation is not None]
+    with np.errstate(invalid='ignore'):
+        points = np.stack([ranges * np.cos(angles), ranges * np.sin(angles)], axis=-1)
+    observations = []
+    for beams in _clusters(ranges, kinds, config):
+        if (len(beams) >= config.min_beams and _free_standing(ranges, kinds, beams)
+                and _compact(points[beams], config) and _convex(points, beams, config)):
+            observations.append(_centre(ranges, angles, points, beams, abs(angle_increment), config))
     count = len(observations)
     covariance = np.diag([config.range_std ** 2, config.bearing_std ** 2])
+    reach = np.where(kinds == RETURN, ranges, np.where(kinds == NO_RETURN, range_max, 0.0))
+    if not np.any(kinds == RETURN):
+        reach[:] = 0.0
     return ScanObservations(np.array(observations, dtype=float).reshape(count, 2),
-                            np.tile(covariance, (count, 1, 1)))
+                            np.tile(covariance, (count, 1, 1)),
+                            ScanCoverage(float(angle_min), float(angle_increment), reach))
 
 
-def _clusters(ranges, range_min, range_max, config):
-    """Beam indices of each run of returns without a range jump that is seen whole."""
+def _beam_kinds(ranges, range_min, range_max):
+    """UNKNOWN, RETURN or NO_RETURN per beam (REP 117; see the module docstring)."""
     with np.errstate(invalid='ignore'):
-        has_return = np.isfinite(ranges) & (ranges >= range_min) & (ranges < range_max)
+        returns = (ranges >= range_min) & (ranges <= range_max)
+        no_return = ranges > range_max
+    return np.where(returns, RETURN, np.where(no_return, NO_RETURN, UNKNOWN))
+
+
+def _clusters(ranges, kinds, config):
+    """Beam indices of each run of returns without a range jump that touches neither end of the scan."""
+    has_return = kinds == RETURN
+    with np.errstate(invalid='ignore'):
         jump = np.abs(np.diff(ranges)) > config.jump_threshold_m
     previous_returns = np.concatenate([[False], has_return[:-1]])
     starts = has_return & (~previous_returns | np.concatenate([[True], jump]))
@@ -96,42 +143,55 @@ def _clusters(ranges, range_min, range_max, config):
     for first in np.flatnonzero(starts):
         following = boundaries[np.searchsorted(boundaries, first, side='right'):]
         last = (following[0] if len(following) else last_index + 1) - 1
-        if first == 0 or last == last_index:
-            continue
-        if _closer(ranges[first - 1], ranges[first]) or _closer(ranges[last + 1], ranges[last]):
-            continue
-        yield np.arange(first, last + 1)
+        if 0 < first and last < last_index:
+            yield np.arange(first, last + 1)
 
 
-def _closer(neighbour_range, edge_range):
-    """True if the neighbouring beam hit something in front of the cluster's edge (the cluster is partly hidden).
+def _free_standing(ranges, kinds, beams):
+    """True if the laser sees past both ends of the cluster (module docstring): an object in front of its background."""
+    for edge, step in ((beams[0], -1), (beams[-1], 1)):
+        beyond, after = edge + step, edge + 2 * step
+        if kinds[beyond] == UNKNOWN or (kinds[beyond] == RETURN and ranges[beyond] < ranges[edge]):
+            return False
+        if 0 <= after < len(ranges) and kinds[beyond] == kinds[after] == RETURN and (
+                ranges[after] - ranges[beyond] >= RECEDING_FRACTION * (ranges[beyond] - ranges[edge])):
+            return False
+    return True
 
-    -inf (REP 117: closer than range_min) hides it too; +inf and NaN do not tell.
-    """
-    return bool(neighbour_range < edge_range)
+
+def _compact(points, config):
+    """True if the largest distance between two points of the cluster lies within the width limits."""
+    chord = math.dist(points[0], points[-1])
+    if chord > config.max_width_m:
+        return False
+    extent = math.sqrt(float(np.max(np.sum((points[:, None, :] - points[None, :, :]) ** 2, axis=-1))))
+    return config.min_width_m <= extent <= config.max_width_m
 
 
-def _centre(ranges, angles, beams, beam_spacing, config):
-    """[range, bearing] of the circle behind the cluster, or None if the cluster is not pole-like."""
-    if len(beams) < config.min_beams:
-        return None
+def _convex(points, beams, config):
+    """True unless the middle third of the cluster lies behind its end points' chord by more than max_concavity_m."""
+    first, last = points[beams[0]], points[beams[-1]]
+    chord = last - first
+    normal = np.array([chord[1], -chord[0]]) / max(math.hypot(*chord), 1e-12)
+    if normal @ first < 0.0:
+        normal = -normal  # pointing away from the sensor
+    third = len(beams) // 3
+    middle = points[beams[third:len(beams) - third]]
+    return float(np.median((middle - first) @ normal)) <= config.max_concavity_m
+
+
+def _centre(ranges, angles, points, beams, beam_spacing, config):
+    """[range, bearing] of the circle behind the cluster."""
     first, last = beams[0], beams[-1]
-    width = math.dist(_point(ranges, angles, first), _point(ranges, angles, last))
-    if not config.min_width_m <= width <= config.max_width_m:
-        return None
     third = len(beams) // 3
     surface_range = float(np.median(ranges[beams[third:len(beams) - third]]))
     bearing = 0.5 * (angles[first] + angles[last])
     if config.landmark_radius_m is not None:
         radius = config.landmark_radius_m
     else:
+        width = math.dist(points[first], points[last])
         radius = _radius_from_width(width + surface_range * beam_spacing, surface_range)
     return surface_range + radius, bearing
-
-
-def _point(ranges, angles, beam):
-    """Cartesian return of one beam in the laser frame."""
-    return ranges[beam] * math.cos(angles[beam]), ranges[beam] * math.sin(angles[beam])
 
 
 def _radius_from_width(silhouette_width, surface_range):

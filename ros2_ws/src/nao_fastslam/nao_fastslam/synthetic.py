@@ -53,6 +53,7 @@ class SyntheticRun:
     odom_poses: np.ndarray
     observations: list = field(default_factory=list)  # (K, 2) per step, laser frame
     covariances: list = field(default_factory=list)  # (K, 2, 2) per step
+    coverages: list = field(default_factory=list)  # ScanCoverage per step (laser_scan), else None
 
 
 def paper_world() -> SyntheticWorld:
@@ -106,12 +107,14 @@ def simulate(world: SyntheticWorld, seed: int, sensor: str = 'range_bearing',
         laser_pose = sensor_poses(pose, world.laser_offset)
         if sensor == 'range_bearing':
             observations, covariances = _range_bearing_reading(world, laser_pose, sensor_rng)
+            coverage = None
         else:
-            observations, covariances = extract_landmarks(
+            observations, covariances, coverage = extract_landmarks(
                 simulate_scan(world, laser_pose, sensor_rng), -0.5 * world.fov,
                 world.fov / (world.beam_count - 1), world.range_min, world.max_range, scan_config)
         run.observations.append(observations)
         run.covariances.append(covariances)
+        run.coverages.append(coverage)
     return run
 
 
@@ -159,7 +162,7 @@ def run_filter(run: SyntheticRun, config: FastSlamConfig) -> FilterRun:
     for step in range(len(run.true_poses)):
         if step > 0:
             slam.predict_from_odom(run.odom_poses[step - 1], run.odom_poses[step])
-        slam.update(run.observations[step], run.covariances[step])
+        slam.update(run.observations[step], run.covariances[step], run.coverages[step])
         estimates.append(slam.estimate()[0])
     estimates = np.array(estimates)
     mapped = np.array([landmark.position for landmark in slam.landmarks()]).reshape(-1, 2)
