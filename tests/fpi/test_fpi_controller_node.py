@@ -215,9 +215,10 @@ def test_refuses_to_start_with_a_gain_outside_the_range(ros_graph):
     assert 'ki_lateral' in result.stderr
 
 
-def test_sigint_exits_cleanly(controller, ros_graph):
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_a_stop_signal_exits_cleanly(controller, ros_graph, sig):
     controller.send_goal(2.0, 0.0)
     controller.wait_for_command(forward, 'a forward command')
-    controller.process.popen.send_signal(signal.SIGINT)
+    controller.process.popen.send_signal(sig)
     assert ros_graph.wait_for_exit(controller.process, 20.0) == 0
     assert 'Traceback' not in controller.log() and 'terminate called' not in controller.log()

@@ -1,6 +1,7 @@
 """obstacle_monitor in a real rclpy graph: the local map it owns, alerts for the goal in force, bad scans,
 goal changes and unreachable goals, runtime parameters."""
 import math
+import signal
 
 import numpy as np
 import pytest
@@ -207,3 +208,14 @@ def test_a_second_scan_publisher_is_named(monitor, ros_graph):
         assert 'rogue_laser' in monitor.log()
     finally:
         other.destroy_node()
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_a_stop_signal_exits_cleanly_while_scans_arrive(monitor, ros_graph, sig):
+    monitor.send_goal()
+    timer = ros_graph.node.create_timer(0.05, lambda: monitor.step([POLE], (0.0, 0.0, 0.0)))
+    ros_graph.spin_until(lambda: monitor.maps and 100 in monitor.maps[-1].data, 20.0, 'scans arriving')
+    monitor.process.popen.send_signal(sig)
+    assert ros_graph.wait_for_exit(monitor.process, 30.0) == 0, monitor.log()
+    ros_graph.node.destroy_timer(timer)
+    assert 'Traceback' not in monitor.log() and 'terminate called' not in monitor.log()

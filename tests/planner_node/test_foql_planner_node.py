@@ -3,6 +3,7 @@ runtime parameters, the service."""
 import array
 import math
 import pathlib
+import signal
 import subprocess
 import sys
 
@@ -256,3 +257,12 @@ def test_unknown_algorithm_refuses_to_start(ros_graph):
                             capture_output=True, text=True, timeout=60, env=ros_graph.env)
     assert result.returncode == 2
     assert 'algorithm' in result.stderr and 'sarsa' in result.stderr
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_a_stop_signal_exits_cleanly_while_planning(planner, ros_graph, sig):
+    planner.send_goal(2.0, 0.0)
+    planner.send_alert(PAPER_POINTS)
+    planner.process.popen.send_signal(sig)
+    assert ros_graph.wait_for_exit(planner.process, 30.0) == 0, planner.process.log_tail()
+    assert 'Traceback' not in planner.process.log_tail() and 'terminate called' not in planner.process.log_tail()

@@ -16,6 +16,7 @@ The command goes to /cmd_vel_nav, not to the robot: the safety stop
 (nao_safety) republishes it on /cmd_vel or stops the robot.
 """
 import math
+import signal
 import sys
 from dataclasses import dataclass
 
@@ -25,9 +26,10 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
 from nao_foql_msgs.msg import GoalStatus, ObstacleAlert, TrackingError
 from nav_msgs.msg import Path
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 
 from nao_fpi_controller import parameters
@@ -281,19 +283,34 @@ class FpiControllerNode(Node):
         return msg
 
 
+SPIN_PERIOD_S = 0.1
+"""The longest a stop signal waits to be noticed [s, wall]."""
+
+
 def main(args=None):
-    rclpy.init(args=args)
+    """Spin the node until SIGINT/SIGTERM (exit 0); exit code 2 if its parameters are refused.
+
+    The signal is only recorded: rclpy's own handlers shut the context down inside the signal, under a
+    publishing callback (exit 1, a traceback), and the node must be destroyed before rclpy shuts down so
+    that Fast DDS removes its shared-memory segments.
+    """
+    received = []
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, lambda number, _frame: received.append(number))
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = FpiControllerNode()
     except (ValueError, rclpy.exceptions.ParameterException) as error:
         print(f'fpi_controller: refusing to start: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        while not received:
+            executor.spin_once(timeout_sec=SPIN_PERIOD_S)
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -1,0 +1,206 @@
+"""The fault-injection suite: the whole graph (bringup, paper scenario) broken on purpose, as issue 16's
+table did it, and what must happen then: no collision, no crash, a correct verdict, one clear log line.
+
+Each test is one bringup run in the test's own ROS domain; the test's probe node is the adversary (a second
+publisher, a user with the CLI, a process that stalls or dies). The README's "Reliability" section lists
+these cases and what the graph does.
+"""
+import copy
+import math
+import os
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from nav_msgs.msg import Odometry
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import LaserScan
+
+from mission_harness import node_processes
+
+pytestmark = pytest.mark.slow
+NODES = ('nao_sim', 'fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller', 'safety_stop')
+
+
+def assert_safe_arrival(code, summary, log):
+    assert code == 0, log[-4000:]
+    assert summary['reached_goal'] and summary['verdict_source'] == 'ground_truth', summary
+    assert summary['collisions'] == 0
+    assert summary['min_clearance_m'] >= 0.25
+    assert summary['final_goal_error_m'] <= summary['goal_tolerance_m']
+
+
+def test_bad_goals_and_bad_parameters_mid_avoidance_change_nothing(mission, ros_graph):
+    run = mission('--until-goal', '--seed', '1')
+    run.wait_for_avoidance()
+    bad_goals = [((1.17, -0.29, 'map'), 'inside the danger area'),   # the box of the paper scenario
+                 ((math.nan, 0.0, 'map'), 'non-finite'),
+                 ((1e9, 0.0, 'map'), 'farther than max_goal_distance_m'),
+                 ((2.0, 0.0, ''), 'frame_id is empty'),
+                 ((2.0, 0.0, 'world'), 'frame_id is "world"')]
+    for (x, y, frame), words in bad_goals:
+        run.send_goal(x, y, frame)
+        run.wait_for_log(words, 30.0)
+    bad_parameters = [('fpi_controller', 'kp_longitudinal', -5.0), ('obstacle_monitor', 'trigger_distance', -1.0),
+                      ('foql_planner', 'max_episodes', 0), ('foql_planner', 'algorithm', 'nonsense')]
+    for node, name, value in bad_parameters:
+        before = ros_graph.get_parameters(node, name)[name]
+        result = ros_graph.set_parameters(node, **{name: value})[0]
+        assert not result.successful and result.reason, (node, name)
+        assert ros_graph.get_parameters(node, name)[name] == before
+    code, summary = run.finish()
+    assert_safe_arrival(code, summary, run.log())
+    assert summary['goal'] == [2.0, 0.0]
+    assert len(summary['goal_rejections']) == len(bad_goals)
+    assert run.log().count('goal rejected:') == len(bad_goals)  # one line each, from the planner
+
+
+def test_a_valid_new_goal_mid_avoidance_is_followed_by_every_node(mission):
+    run = mission('--until-goal', '--seed', '2')
+    run.wait_for_avoidance()
+    run.send_goal(1.8, 0.6)
+    run.wait_for_log('goal (1.80, 0.60) accepted; the plan for the previous goal is cancelled', 30.0)
+    code, summary = run.finish()
+    assert_safe_arrival(code, summary, run.log())
+    assert summary['goal'] == [1.8, 0.6]
+    assert 'goal (1.80, 0.60) in force' in run.node_log('obstacle_monitor')
+    assert 'new goal (1.80, 0.60)' in run.node_log('fpi_controller')
+
+
+def test_a_goal_in_odom_is_turned_into_map_by_every_node_alike(mission):
+    run = mission('--until-goal', '--seed', '3')
+    run.wait_walking()
+    run.send_goal(1.9, 0.5, 'odom')
+    run.wait_for_log('accepted; the plan for the previous goal is cancelled', 30.0)
+    code, summary = run.finish()
+    assert_safe_arrival(code, summary, run.log())
+    assert summary['goal'] != [2.0, 0.0] and math.dist(summary['goal'], (1.9, 0.5)) < 0.1  # odom ~ map here
+
+
+def test_one_odom_message_out_of_order_is_dropped_not_a_reset(mission, ros_graph):
+    run = mission('--until-goal', '--seed', '4')
+    run.wait_walking()
+    rogue = ros_graph.node.create_publisher(Odometry, '/odom', 10)
+    ros_graph.spin_until(lambda: rogue.get_subscription_count() > 0, 30.0, 'fastslam on /odom')
+    late = copy.deepcopy(run.odom[-1])
+    nanoseconds = late.header.stamp.sec * 1_000_000_000 + late.header.stamp.nanosec - 20_000_000
+    late.header.stamp.sec, late.header.stamp.nanosec = divmod(nanoseconds, 1_000_000_000)
+    rogue.publish(late)
+    ros_graph.spin_until(lambda: 'out of order' in run.node_log('fastslam'), 30.0, "fastslam's warning")
+    code, summary = run.finish()
+    assert_safe_arrival(code, summary, run.log())
+    assert 'resetting' not in run.node_log('fastslam')
+    assert summary['slam_rmse_m'] < 0.06
+
+
+def test_a_second_scan_publisher_corrupts_no_estimate(mission, ros_graph):
+    run = mission('--until-goal', '--seed', '5')
+    run.wait_walking()
+    rogue_node = rclpy.create_node('rogue_laser', context=ros_graph.context)
+    rogue = rogue_node.create_publisher(LaserScan, '/scan', qos_profile_sensor_data)
+    ros_graph.executor.add_node(rogue_node)
+    sent = []
+
+    def publish_rogue_scan():
+        scan = LaserScan()
+        scan.header.frame_id = 'laser'
+        scan.header.stamp = run.clock[-1].clock  # the graph's time: it interleaves with the real scans
+        scan.angle_min, scan.angle_increment = -math.radians(120), math.radians(0.36)
+        scan.angle_max = scan.angle_min + scan.angle_increment * 666
+        scan.range_min, scan.range_max = 0.02, 5.6
+        scan.ranges = [0.0 if len(sent) < 20 else math.inf] * 667
+        rogue.publish(scan)
+        sent.append(scan)
+
+    timer = rogue_node.create_timer(0.1, publish_rogue_scan)
+    ros_graph.spin_until(lambda: len(sent) >= 40, 60.0, '40 rogue scans')
+    rogue_node.destroy_timer(timer)
+    assert 'rogue_laser' in run.node_log('obstacle_monitor')  # the second publisher is named
+    ros_graph.executor.remove_node(rogue_node)
+    rogue_node.destroy_node()
+    code, summary = run.finish()
+    assert_safe_arrival(code, summary, run.log())
+    assert 'resetting' not in run.node_log('fastslam')
+    assert all(math.hypot(alert['x'], alert['y']) > 0.1 for alert in summary['alerts'])  # none "at (0.00, 0.00)"
+
+
+def test_a_stalled_simulator_resumes_at_its_pace(mission, ros_graph):
+    run = mission('--until-goal', '--seed', '6', real_time_factor='1')
+    run.wait_walking()
+    sim = [pid for pid, command in node_processes(run.run_dir).items() if 'nao_foql_sim.sim_node' in command][0]
+    os.kill(sim, signal.SIGSTOP)
+    stalled = time.monotonic()
+    ros_graph.spin_until(lambda: time.monotonic() - stalled >= 3.0, 10.0, 'a 3 s stall')  # the fault is time
+    os.kill(sim, signal.SIGCONT)
+    resumed, clock_at_resume = time.monotonic(), len(run.clock)
+    ros_graph.spin_until(lambda: time.monotonic() - resumed >= 2.0, 10.0, '2 s after the stall')
+    ticks = run.clock[clock_at_resume:]
+    assert ticks, 'no /clock after the stall'
+    advanced = (ticks[-1].clock.sec + ticks[-1].clock.nanosec * 1e-9) - (ticks[0].clock.sec + ticks[0].clock.nanosec * 1e-9)
+    assert advanced <= 2.0 * 1.0 + 0.5, f'{advanced:.2f} s of sim time in 2 s of wall time: it raced to catch up'
+    code, summary = run.finish()
+    assert_safe_arrival(code, summary, run.log())
+
+
+def shared_memory_segments():
+    return {entry.name for entry in Path('/dev/shm').iterdir() if 'fastrtps' in entry.name}
+
+
+def segments_in_use():
+    """Fast DDS segments some live process (the test's probe included) has mapped."""
+    used = set()
+    for entry in Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                used |= {line.rsplit('/', 1)[-1] for line in (entry / 'maps').read_text().splitlines()
+                         if '/dev/shm/' in line and 'fastrtps' in line}
+            except OSError:
+                continue
+    return used
+
+
+def test_ctrl_c_stops_every_node_cleanly_and_leaves_no_shared_memory(mission, ros_graph):
+    before = shared_memory_segments()
+    run = mission('--seed', '7')
+    run.wait_for_avoidance()
+    assert len(node_processes(run.run_dir)) == len(NODES)
+    run.process.popen.send_signal(signal.SIGINT)
+    code, summary = run.finish(60.0)
+    assert code == 0 and 'bringup: stopped by SIGINT' in run.log(), run.log()[-3000:]
+    assert node_processes(run.run_dir) == {}
+    for node in NODES:
+        log = run.node_log(node)
+        assert 'Traceback' not in log and 'terminate called' not in log, (node, log[-2000:])
+    assert 'while stopping' not in run.log()
+    leaked = shared_memory_segments() - before - segments_in_use()
+    locks = {name for name in leaked if name.endswith('_el') or name.endswith('_sl') or 'port' in name}
+    assert not leaked - locks, f'Fast DDS segments left behind: {sorted(leaked - locks)}'
+
+
+@pytest.mark.parametrize('module, name', [('nao_foql_planner.foql_planner_node', 'foql_planner'),
+                                          ('nao_safety.safety_stop_node', 'safety_stop'),
+                                          ('nao_foql_planner.obstacle_monitor_node', 'obstacle_monitor')])
+def test_a_dying_node_stops_the_robot_and_bringup_names_it(mission, ros_graph, module, name):
+    run = mission('--seed', '8')
+    run.wait_walking()
+    run.kill(module)
+    code, _summary = run.finish(60.0)
+    log = run.log()
+    assert code == 1 and f'node {name} died' in log and 'robot stopped' in log, log[-3000:]
+    last = run.commands[-1]
+    assert (last.linear.x, last.linear.y, last.angular.z) == (0.0, 0.0, 0.0)
+    assert node_processes(run.run_dir) == {}
+
+
+def test_a_node_that_does_not_stop_is_reported_with_its_exit_code(mission, ros_graph):
+    run = mission('--seed', '9')
+    run.wait_walking()
+    run.kill('nao_fastslam.fastslam_node', signal.SIGSTOP)  # it cannot answer SIGINT: SIGKILL after 8 s
+    run.process.popen.send_signal(signal.SIGINT)
+    code, summary = run.finish(60.0)
+    assert code == 1, run.log()[-3000:]
+    assert 'fastslam exited with code -9 while stopping' in run.log()
+    assert summary['exit_code'] == 1
