@@ -219,3 +219,4 @@ def test_a_stop_signal_exits_cleanly_while_scans_arrive(monitor, ros_graph, sig)
     assert ros_graph.wait_for_exit(monitor.process, 30.0) == 0, monitor.log()
     ros_graph.node.destroy_timer(timer)
     assert 'Traceback' not in monitor.log() and 'terminate called' not in monitor.log()
+    assert 'map updates: ' in monitor.log()  # what the updates cost, for the mission bench

@@ -15,10 +15,13 @@ the goal in force on /foql/goal (the planner validated it), resets on a new one
 and holds while the planner says the goal is unreachable.
 """
 import array
+import collections
 import math
 import sys
+import time
 from dataclasses import dataclass, fields
 
+import numpy as np
 import rclpy
 from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
 from nao_foql_msgs.msg import GoalStatus, ObstacleAlert
@@ -36,6 +39,7 @@ from nao_foql_planner.ros_main import run_node
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 PENDING_SCANS = 5           # scans waiting for their pose (FastSLAM answers each within a scan period)
 PUBLISHER_CHECK_PERIOD_S = 1.0
+UPDATE_TIMES_KEPT = 100_000  # map update durations kept for the figures logged at shutdown (~3 h of scans)
 
 MAP_DESCRIPTIONS = {
     'resolution_m': 'local map cell size [m]',
@@ -124,6 +128,7 @@ class ObstacleMonitorNode(Node):
         self.local_map = LocalMap(self.settings.local_map)
         self.monitor = ObstacleMonitor(self.local_map, self.settings.monitor)
         self.pending = []           # scans waiting for the pose FastSLAM computes for them
+        self.update_ms = collections.deque(maxlen=UPDATE_TIMES_KEPT)
         self.last_scan_stamp = None
         self.pose = None
         self.goal = None
@@ -213,8 +218,10 @@ class ObstacleMonitorNode(Node):
     def use_scan(self, msg, stamp, pose):
         self.last_scan_stamp = stamp
         config = self.settings.monitor
+        began = time.perf_counter()
         self.local_map.update(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min, msg.range_max,
                               config.laser_pose(pose))
+        self.update_ms.append((time.perf_counter() - began) * 1e3)
         if self.goal is None or stamp < self.goal_stamp:
             return  # nothing to avoid yet, or a scan taken before the goal in force was accepted
         points = scan_points_in_base(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min,
@@ -236,6 +243,13 @@ class ObstacleMonitorNode(Node):
         self.publisher.publish(out)
         self.get_logger().info(f'obstacle alert: {alert.reason}, d_ro={alert.d_ro:.3f} m at ({pose[0]:.2f}, '
                                f'{pose[1]:.2f}), {len(out.obstacle_points)} obstacle points')
+
+    def destroy_node(self):
+        """Say what the map updates cost in this run (the mission bench reads this line)."""
+        if self.update_ms:
+            p50, p99 = np.percentile(self.update_ms, [50, 99])
+            self.get_logger().info(f'map updates: {len(self.update_ms)}, p50 {p50:.3f} ms, p99 {p99:.3f} ms')
+        return super().destroy_node()
 
     def publish_map(self):
         grid = OccupancyGrid()
