@@ -89,7 +89,7 @@ def test_pole_in_front_of_a_wall_is_kept_and_pole_behind_an_edge_is_not():
 
 @pytest.mark.parametrize('after, kept', [(1.375, False), (1.3749, True), (1.25, True), (math.inf, True)])
 def test_a_surface_that_keeps_receding_beyond_the_jump_is_a_wall_not_a_background(after, kept):
-    """Beyond a jump of 0.25 m, a next beam farther again by half of it (0.125 m, exactly) is a wall at a grazing angle."""
+    """Beyond a jump of 0.25 m, a next beam farther again by half of it (0.125 m, exactly): wall at a grazing angle."""
     ranges = scan_with({300: [1.0] * 5, 305: [1.25, after]}, background=3.0)
     assert len(extract(ranges).observations) == int(kept)
 
@@ -101,7 +101,7 @@ def test_a_wall_broken_up_by_range_jumps_at_a_grazing_angle_gives_no_landmark():
 
 
 def wedge(depth_per_rad, half_angle=0.05, apex_range=1.0):
-    """A cluster nearest in its middle and receding linearly in bearing toward both ends (a wedge pointing at the laser)."""
+    """A cluster nearest in its middle, receding linearly in bearing toward both ends: a wedge pointing at the laser."""
     beams = int(round(half_angle / INCREMENT))
     offsets = np.arange(-beams, beams + 1) * INCREMENT
     return scan_with({300: apex_range + depth_per_rad * np.abs(offsets)})
@@ -119,7 +119,7 @@ def test_a_cluster_long_in_depth_is_not_compact_even_with_close_end_points():
 
 
 def corner_scan(depth):
-    """41 beams at 1 m whose middle lies `depth` farther (> 0: an inside corner) or nearer (< 0), falling off linearly."""
+    """41 beams at 1 m whose middle lies `depth` farther (> 0: an inside corner) or nearer, linearly from the ends."""
     offsets = np.abs(np.arange(-20, 21)) / 20  # 1 at the ends, 0 in the middle
     return scan_with({300: 1.0 + depth * (1.0 - offsets)})
 
@@ -158,7 +158,8 @@ def test_estimated_radius_puts_the_centre_within_a_centimetre(radius, distance):
     world = SyntheticWorld(landmarks=((distance * math.cos(0.3), distance * math.sin(0.3)),), landmark_radii=(radius,),
                            range_std=0.0)
     ranges = simulate_scan(world, np.zeros(3), np.random.default_rng(0))
-    observations = extract_landmarks(ranges, -0.5 * world.fov, world.fov / (world.beam_count - 1), 0.02, 5.6).observations
+    increment = world.fov / (world.beam_count - 1)
+    observations = extract_landmarks(ranges, -0.5 * world.fov, increment, 0.02, 5.6).observations
     centre, _ = landmark_from_observation(np.zeros(3), observations[0])
     assert np.linalg.norm(centre - world.landmarks[0]) < 0.01
 

@@ -7,37 +7,139 @@ the pole-like landmarks extracted from the scan. The odometry pose used is the
 one stamped at (or just before) the scan, from a short history, so a node that
 falls behind the scans (a loaded machine, a fast simulation) still pairs each
 scan with where the robot was when it was taken. The map frame's origin is the
-pose at start. Time going backwards (a simulator reset) resets the filter; an
-odometry stream that stops is reported and the scan is used without predicting.
+pose at start. An odometry stream that stops is reported and the scan is used
+without predicting.
+
+Every input may be wrong: a message in another frame, or stamped at or before
+the last one used on its topic (a duplicate, a late one, a second publisher),
+is dropped with a throttled warning (stamps.py); once a second the node warns
+if a topic has more than one publisher. Only the node's clock jumping back by
+more than reset_on_clock_jump_s (a simulator reset) resets the filter.
 """
 import collections
 import math
+import signal
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 import rclpy
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, PoseWithCovarianceStamped
 from nao_foql_msgs.msg import Landmark, LandmarkArray
 from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 from sensor_msgs.msg import LaserScan
 from visualization_msgs.msg import Marker, MarkerArray
 
+from nao_fastslam import parameters
 from nao_fastslam.fastslam import FastSlam, FastSlamConfig
 from nao_fastslam.geometry import (covariance_ellipse, map_to_odom, pose_covariance_6x6, quaternion_from_yaw,
                                    yaw_from_quaternion)
 from nao_fastslam.scan_landmarks import ScanLandmarkConfig, extract_landmarks
+from nao_fastslam.stamps import StampOrder
 
-FILTER_PARAMETERS = ('particles', 'q', 'range_std', 'bearing_std', 'association_gate', 'new_landmark_gate',
-                     'confirm_observations', 'provisional_miss_limit', 'resample_threshold', 'sensor_max_range',
-                     'visibility_margin_m', 'visibility_margin_rad', 'seed')
-EXTRACTOR_PARAMETERS = ('jump_threshold_m', 'min_beams', 'min_width_m', 'max_width_m', 'range_std', 'bearing_std')
 ELLIPSE_SIGMA = 3.0
 ODOM_HISTORY = 200  # /odom messages kept: 4 s at the simulator's 50 Hz
+INPUT_TOPICS = ('/scan', '/odom')
+PUBLISHER_CHECK_PERIOD_S = 1.0
+SPIN_PERIOD_S = 0.1  # the longest a stop signal waits to be noticed [s, wall]
+WARN_PERIOD_S = 5.0
+
+_FILTER = FastSlamConfig()
+_EXTRACTOR = ScanLandmarkConfig()
+SPECS = [
+    parameters.Spec('particles', _FILTER.particles, 'particles of the filter', low=1, high=100000),
+    parameters.Spec('q', _FILTER.q, 'Eq. 1 motion noise, standard deviation per 0.1 m of travel', low=0.0, high=1.0),
+    parameters.Spec('association_gate', _FILTER.association_gate, 'squared Mahalanobis distance within which an '
+                    'observation may match a landmark (chi-square 2 dof 99 %: 9.21)', runtime=True,
+                    low=0.01, high=1000.0),
+    parameters.Spec('new_landmark_gate', _FILTER.new_landmark_gate, 'farther than this (squared Mahalanobis) from '
+                    'every landmark, an observation starts a new one; >= association_gate', runtime=True,
+                    low=0.01, high=1000.0),
+    parameters.Spec('confirm_observations', _FILTER.confirm_observations, 'matches after which a landmark is '
+                    'published', low=1, high=1000),
+    parameters.Spec('max_evidence', _FILTER.max_evidence, 'cap of the existence counter (table 13.3 tau): a landmark '
+                    'in view but no longer seen is removed after at most this + 1 scans', low=1, high=100000),
+    parameters.Spec('resample_threshold', _FILTER.resample_threshold, 'resample when the effective sample size is '
+                    'below this fraction of the particles', low=0.0, high=1.0),
+    parameters.Spec('sensor_max_range', _FILTER.sensor_max_range, 'the laser range_max [m]', low=0.1, high=100.0),
+    parameters.Spec('sensor_fov_deg', math.degrees(_FILTER.sensor_fov), 'the laser field of view [deg]',
+                    low=1.0, high=360.0),
+    parameters.Spec('visibility_margin_m', _FILTER.visibility_margin_m, 'a landmark counts as missed only this far '
+                    'inside the range, and where the beams reached to within this of it [m]', low=0.0, high=10.0),
+    parameters.Spec('visibility_margin_rad', _FILTER.visibility_margin_rad, 'and this far inside the field of view, '
+                    'judged on the beams this near its bearing [rad]', low=0.0, high=math.pi),
+    parameters.Spec('seed', _FILTER.seed, 'seed of the motion noise and of resampling', low=0, high=2 ** 31 - 1),
+    parameters.Spec('laser_x', 0.0, 'base_link -> laser offset, x [m]', low=-10.0, high=10.0),
+    parameters.Spec('laser_y', 0.0, 'base_link -> laser offset, y [m]', low=-10.0, high=10.0),
+    parameters.Spec('laser_yaw', 0.0, 'base_link -> laser offset, yaw [rad]', low=-math.pi, high=math.pi),
+    parameters.Spec('laser_frame', 'laser', 'frame_id of the scans; a scan in another frame is dropped', runtime=True),
+    parameters.Spec('odom_frame', 'odom', 'frame_id of /odom; odometry in another frame is dropped', runtime=True),
+    parameters.Spec('odom_timeout', 0.5, '/odom older than the scan by more than this is stale: no prediction [s]',
+                    runtime=True, low=0.001, high=60.0),
+    parameters.Spec('reset_on_clock_jump_s', 1.0, 'the node clock jumping back by more than this (a simulator '
+                    'reset) resets the filter; messages stamped this far ahead of the clock after such a jump are '
+                    'dropped [s]', runtime=True, low=0.001, high=1e6),
+    parameters.Spec('scan_jump_threshold_m', _EXTRACTOR.jump_threshold_m, 'range jump between neighbouring beams '
+                    'that separates clusters; keep above 4x the range noise [m]', runtime=True, low=0.001, high=10.0),
+    parameters.Spec('scan_min_beams', _EXTRACTOR.min_beams, 'beams a landmark cluster has at least', runtime=True,
+                    low=1, high=10000),
+    parameters.Spec('scan_min_width_m', _EXTRACTOR.min_width_m, 'least extent of a landmark cluster [m]',
+                    runtime=True, low=0.0, high=10.0),
+    parameters.Spec('scan_max_width_m', _EXTRACTOR.max_width_m, 'largest extent of a landmark cluster, depth '
+                    'included [m]', runtime=True, low=0.001, high=10.0),
+    parameters.Spec('scan_max_concavity_m', _EXTRACTOR.max_concavity_m, 'the middle of a landmark cluster may lie '
+                    'this far behind the chord of its ends (an inside corner is not a pole) [m]', runtime=True,
+                    low=0.001, high=10.0),
+    parameters.Spec('scan_range_std', _EXTRACTOR.range_std, 'standard deviation of a landmark centre range [m]',
+                    runtime=True, low=1e-6, high=10.0),
+    parameters.Spec('scan_bearing_std', _EXTRACTOR.bearing_std, 'standard deviation of a landmark centre bearing '
+                    '[rad]', runtime=True, low=1e-6, high=math.pi),
+    parameters.Spec('scan_landmark_radius_m', -1.0, 'radius of every landmark [m]; < 0: estimated from each '
+                    "cluster's width", runtime=True, low=-1.0, high=10.0),
+]
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything the node's parameters set, validated as a whole (at start and on every change)."""
+    filter: FastSlamConfig
+    extractor: ScanLandmarkConfig
+    laser_frame: str
+    odom_frame: str
+    odom_timeout: Duration
+    reset_on_clock_jump: Duration
+
+    @classmethod
+    def from_values(cls, values):
+        for name in ('laser_frame', 'odom_frame'):
+            if not values[name].strip():
+                raise ValueError(f'{name} must be a frame name, got {values[name]!r}')
+        filter_config = FastSlamConfig(
+            **{name: values[name] for name in ('particles', 'q', 'association_gate', 'new_landmark_gate',
+                                               'confirm_observations', 'max_evidence', 'resample_threshold',
+                                               'sensor_max_range', 'visibility_margin_m', 'visibility_margin_rad',
+                                               'seed')},
+            sensor_fov=math.radians(values['sensor_fov_deg']),
+            laser_offset=(values['laser_x'], values['laser_y'], values['laser_yaw']))
+        radius = values['scan_landmark_radius_m']
+        try:
+            extractor = ScanLandmarkConfig(
+                **{name: values[f'scan_{name}'] for name in ('jump_threshold_m', 'min_beams', 'min_width_m',
+                                                             'max_width_m', 'max_concavity_m', 'range_std',
+                                                             'bearing_std')},
+                landmark_radius_m=None if radius < 0.0 else radius)
+        except ValueError as error:
+            raise ValueError(f'scan_{error}') from None
+        return cls(filter=filter_config, extractor=extractor, laser_frame=values['laser_frame'],
+                   odom_frame=values['odom_frame'], odom_timeout=Duration(seconds=values['odom_timeout']),
+                   reset_on_clock_jump=Duration(seconds=values['reset_on_clock_jump_s']))
 
 
 def set_pose(pose, x, y, yaw):
@@ -49,28 +151,15 @@ def set_pose(pose, x, y, yaw):
 class FastSlamNode(Node):
     def __init__(self):
         super().__init__('fastslam')
-        filter_defaults = FastSlamConfig()
-        values = {name: self.declare_parameter(name, getattr(filter_defaults, name)).value
-                  for name in FILTER_PARAMETERS}
-        values['laser_offset'] = tuple(self.declare_parameter(name, 0.0).value
-                                       for name in ('laser_x', 'laser_y', 'laser_yaw'))
-        values['sensor_fov'] = math.radians(
-            self.declare_parameter('sensor_fov_deg', math.degrees(filter_defaults.sensor_fov)).value)
-        self.filter = FastSlam(FastSlamConfig(**values))
-        extractor_defaults = ScanLandmarkConfig()
-        extractor = {name: self.declare_parameter(f'scan_{name}', getattr(extractor_defaults, name)).value
-                     for name in EXTRACTOR_PARAMETERS}
-        radius = self.declare_parameter('scan_landmark_radius_m', -1.0).value
-        extractor['landmark_radius_m'] = None if radius < 0.0 else radius
-        self.extractor = ScanLandmarkConfig(**extractor)
-        timeout = self.declare_parameter('odom_timeout', 0.5).value
-        if not (isinstance(timeout, (int, float)) and timeout > 0.0):
-            raise ValueError(f'odom_timeout must be a number > 0 s, got {timeout!r}')
-        self.odom_timeout = Duration(seconds=timeout)
+        self.settings = Settings.from_values(parameters.declare(self, SPECS))
+        self.filter = FastSlam(self.settings.filter)
+        self.stamps = StampOrder(self.settings.reset_on_clock_jump.nanoseconds)
+        self.jump_handle = self.watch_clock(self.settings.reset_on_clock_jump)
+        parameters.watch(self, SPECS, Settings.from_values, self.apply_settings)
         self.odom_history = collections.deque(maxlen=ODOM_HISTORY)  # (stamp, pose) of recent /odom
         self.odom_pose = None        # the /odom pose paired with the latest scan (x, y, yaw)
         self.predicted_odom = None   # the /odom pose the filter has been predicted up to
-        self.last_scan_stamp = None
+        self.crowded_topics = {}     # input topic -> its publishing nodes, when more than one
         self.pose_publisher = self.create_publisher(PoseWithCovarianceStamped, '/slam/pose', 10)
         self.landmark_publisher = self.create_publisher(LandmarkArray, '/slam/landmarks', 10)
         self.marker_publisher = self.create_publisher(MarkerArray, '/slam/landmark_markers', 10)
@@ -78,29 +167,73 @@ class FastSlamNode(Node):
         self.correction_publisher = self.create_publisher(PoseStamped, '/slam/map_to_odom', 10)
         self.create_subscription(Odometry, '/odom', self.on_odom, 10)
         self.create_subscription(LaserScan, '/scan', self.on_scan, qos_profile_sensor_data)
+        # Wall time: the check must go on when /clock stops (a second simulator is exactly when it matters).
+        self.create_timer(PUBLISHER_CHECK_PERIOD_S, self.check_publishers,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'{self.filter.config.particles} particles, q={self.filter.config.q}')
 
-    def reset_filter(self, why):
-        self.get_logger().warn(f'{why}: resetting FastSLAM to the start pose')
+    def watch_clock(self, threshold):
+        """Register the reset on a jump back of the node clock by more than threshold (ROS time, i.e. /clock)."""
+        return self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-threshold.nanoseconds),
+                          on_clock_change=False),
+            post_callback=self.on_clock_jump)
+
+    def apply_settings(self, settings, changed):
+        self.filter.reconfigure(settings.filter)
+        if settings.reset_on_clock_jump != self.settings.reset_on_clock_jump:
+            self.jump_handle.unregister()
+            self.jump_handle = self.watch_clock(settings.reset_on_clock_jump)
+            self.stamps.max_lead_ns = settings.reset_on_clock_jump.nanoseconds
+        self.settings = settings
+        self.get_logger().info(f'parameters changed ({", ".join(changed)}): in force from the next message')
+
+    def on_clock_jump(self, jump):
+        self.get_logger().warn(f'the clock jumped back by {-jump.delta.nanoseconds * 1e-9:.3f} s (more than '
+                               f'reset_on_clock_jump_s): resetting FastSLAM to the start pose')
         self.filter.reset()
         self.predicted_odom = None
         self.odom_pose = None
         self.odom_history.clear()
-        self.last_scan_stamp = None
+        self.stamps.restart()
+
+    def admit(self, topic, header):
+        """None if the message is used (its stamp recorded), else why it is dropped."""
+        return self.stamps.admit(topic, Time.from_msg(header.stamp).nanoseconds,
+                                 self.get_clock().now().nanoseconds)
+
+    def check_publishers(self):
+        """Warn when a topic gets a second publisher (naming the nodes), and again every so often while it lasts."""
+        crowded = {}
+        for topic in INPUT_TOPICS:
+            if self.count_publishers(topic) > 1:
+                crowded[topic] = sorted(f'{info.node_namespace.rstrip("/")}/{info.node_name}'
+                                        for info in self.get_publishers_info_by_topic(topic))
+        text = '; '.join(f'{topic} from {", ".join(nodes)}' for topic, nodes in crowded.items())
+        if crowded and crowded != self.crowded_topics:
+            self.get_logger().warn(f'more than one publisher: {text}; out-of-order stamps are dropped')
+        elif crowded:
+            self.get_logger().warn(f'still more than one publisher: {text}', throttle_duration_sec=30.0)
+        self.crowded_topics = crowded
 
     def on_odom(self, msg):
-        stamp = Time.from_msg(msg.header.stamp)
-        if self.odom_history and stamp < self.odom_history[-1][0]:
-            self.reset_filter('/odom time went backwards')
+        if msg.header.frame_id != self.settings.odom_frame:
+            self.get_logger().warn(f'/odom in frame {msg.header.frame_id!r}, not {self.settings.odom_frame!r}: '
+                                   f'dropped', throttle_duration_sec=WARN_PERIOD_S)
+            return
         pose = msg.pose.pose
         odom_pose = np.array([pose.position.x, pose.position.y,
                               yaw_from_quaternion(pose.orientation.x, pose.orientation.y, pose.orientation.z,
                                                   pose.orientation.w)])
         if not np.all(np.isfinite(odom_pose)):
             self.get_logger().warn(f'/odom with a non-finite pose {odom_pose.tolist()} skipped',
-                                   throttle_duration_sec=5.0)
+                                   throttle_duration_sec=WARN_PERIOD_S)
             return
-        self.odom_history.append((stamp, odom_pose))
+        dropped = self.admit('/odom', msg.header)
+        if dropped:
+            self.get_logger().warn(dropped, throttle_duration_sec=WARN_PERIOD_S)
+            return
+        self.odom_history.append((Time.from_msg(msg.header.stamp), odom_pose))
 
     def odom_at(self, stamp):
         """(stamp, pose) of the latest /odom not after stamp (else the oldest kept), or None."""
@@ -110,30 +243,35 @@ class FastSlamNode(Node):
         return earlier[-1] if earlier else self.odom_history[0]
 
     def on_scan(self, msg):
+        if msg.header.frame_id != self.settings.laser_frame:
+            self.get_logger().warn(f'/scan in frame {msg.header.frame_id!r}, not {self.settings.laser_frame!r}: '
+                                   f'dropped', throttle_duration_sec=WARN_PERIOD_S)
+            return
+        try:
+            observations = extract_landmarks(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min,
+                                             msg.range_max, self.settings.extractor)
+        except ValueError as error:
+            self.get_logger().warn(f'scan rejected: {error}', throttle_duration_sec=WARN_PERIOD_S)
+            return
+        dropped = self.admit('/scan', msg.header)
+        if dropped:
+            self.get_logger().warn(dropped, throttle_duration_sec=WARN_PERIOD_S)
+            return
         stamp = Time.from_msg(msg.header.stamp)
-        if self.last_scan_stamp is not None and stamp < self.last_scan_stamp:
-            self.reset_filter('/scan time went backwards')
-        self.last_scan_stamp = stamp
         paired = self.odom_at(stamp)
         if paired is None:
-            self.get_logger().warn('no /odom yet: scan used without prediction', throttle_duration_sec=5.0)
-        elif stamp - paired[0] > self.odom_timeout:
+            self.get_logger().warn('no /odom yet: scan used without prediction', throttle_duration_sec=WARN_PERIOD_S)
+        elif stamp - paired[0] > self.settings.odom_timeout:
             self.get_logger().warn(
                 f'/odom is stale ({(stamp - paired[0]).nanoseconds * 1e-9:.2f} s older than the scan): '
-                f'no prediction', throttle_duration_sec=5.0)
+                f'no prediction', throttle_duration_sec=WARN_PERIOD_S)
         else:
             self.odom_pose = paired[1]
             if self.predicted_odom is not None:
                 self.filter.predict_from_odom(self.predicted_odom, self.odom_pose)
             self.predicted_odom = self.odom_pose
-        try:
-            observations = extract_landmarks(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min,
-                                              msg.range_max, self.extractor)
-        except ValueError as error:
-            self.get_logger().warn(f'scan rejected: {error}', throttle_duration_sec=5.0)
-            return
         if not self.filter.update(*observations):
-            self.get_logger().warn('non-finite landmark observations skipped', throttle_duration_sec=5.0)
+            self.get_logger().warn('non-finite landmark observations skipped', throttle_duration_sec=WARN_PERIOD_S)
         self.publish(msg.header.stamp)
 
     def publish(self, stamp):
@@ -182,18 +320,30 @@ class FastSlamNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
+    """Spin the node until SIGINT/SIGTERM (exit 0); exit code 2 if its parameters are refused.
+
+    The signal is only recorded: rclpy's own handlers shut the context down
+    inside the signal, under a callback (exit 1, a traceback); and the node is
+    destroyed before rclpy shuts down, so that Fast DDS removes its shared
+    memory.
+    """
+    received = []
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, lambda number, _frame: received.append(number))
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = FastSlamNode()
     except (ValueError, rclpy.exceptions.ParameterException) as error:
         print(f'fastslam: refusing to start: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        while not received:
+            executor.spin_once(timeout_sec=SPIN_PERIOD_S)
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
