@@ -172,8 +172,9 @@ def test_a_bad_goal_is_rejected_once_and_the_goal_in_force_stays(planner, ros_gr
 
 def test_a_goal_in_the_danger_area_of_the_local_map_is_rejected(planner, ros_graph):
     planner.send_map(pole_outline(2.0, 0.3, radius=0.02))  # cell centres 0.29-0.33 m from (2, 0)
-    ros_graph.spin_until(lambda: planner.send_goal(2.0, 0.0).status == GoalStatus.REJECTED, 20.0,
-                         'the map reaching the planner')
+    tries = iter(range(100))  # until the map has reached the planner: each try a goal of its own, all in danger
+    ros_graph.spin_until(lambda: planner.send_goal(2.0 + 0.011 * (next(tries) % 3), 0.0).status
+                         == GoalStatus.REJECTED, 20.0, 'the map reaching the planner')
     assert 'danger area' in planner.statuses[-1].reason
     assert planner.send_goal(2.0, -0.1).status == GoalStatus.ACCEPTED  # > 0.32 m from every occupied cell
 

@@ -8,7 +8,6 @@ foql_planner:
     seed: 0                     # action-selection seed (the n-th plan uses seed + n)
     use_landmarks: true         # add FastSLAM landmarks near the robot to the obstacle points
     landmark_radius: 1.5        # [m]
-    map_radius_m: 1.5           # local-map obstacle points (far sides seen later included) within this of the robot [m]
     # The one goal rule (nao_foql_planner/goals.py): frame map/odom/base_link, finite, within reach,
     # outside the danger area of known obstacles.
     max_goal_distance_m: 20.0

@@ -8,11 +8,13 @@ an empty /foql/path stamped with the new goal ("no avoidance path: walk the
 straight line"), and monitor and controller, which follow /foql/goal, drop
 their own state for the old goal.
 
-Plans. On an alert for the goal in force, the board is built from the local
-obstacle map (/foql/local_map, owned by obstacle_monitor: everything seen near
-the robot, far sides included), the alert's returns and, if enabled, the
-FastSLAM landmarks, and the path (latched, stamped with the alert's stamp) is
-learned with the chosen learner.
+Plans. On an alert for the goal in force, the board is built from the alert's
+obstacle points and, if enabled, the FastSLAM landmarks, and the path (latched,
+stamped with the alert's stamp) is learned with the chosen learner. The alert
+carries the local obstacle map's points near the robot (obstacle_monitor owns
+the map: everything seen, far sides included, at the exact positions of the
+returns). /foql/local_map itself, whose cell centres are up to 1.8 cm off the
+returns, serves the goal checks, where that error only makes them stricter.
 
 Honest ends. The goal is declared UNREACHABLE on /foql/goal_status (the
 controller stands, bringup exits 3) when the goal lies in the danger area of
@@ -87,8 +89,6 @@ SPECS = [
                     runtime=True),
     parameters.Spec('landmark_radius', 1.5, 'landmarks within this distance of the robot are used [m]',
                     runtime=True, low=0.0, high=10.0),
-    parameters.Spec('map_radius_m', 1.5, 'local-map obstacle points within this distance of the robot go on '
-                    'the board [m]', runtime=True, low=0.0, high=10.0),
     parameters.Spec('max_goal_distance_m', 20.0, 'goals farther than this from the robot are refused [m]',
                     runtime=True, low=0.01, high=1000.0),
     parameters.Spec('goal_duplicate_tolerance_m', 0.01, 'a goal this close to the goal in force is the same '
@@ -131,7 +131,6 @@ class Settings:
     seed: int
     use_landmarks: bool
     landmark_radius: float
-    map_radius_m: float
     goal_blocked_timeout_s: float
     planner: PlannerConfig
     goals: GoalRules
@@ -144,7 +143,7 @@ class Settings:
         planner = PlannerConfig(**{name: values[name] for name in PlannerConfig.parameter_names()})
         return cls(algorithm=values['algorithm'], max_episodes=values['max_episodes'], seed=values['seed'],
                    use_landmarks=values['use_landmarks'], landmark_radius=values['landmark_radius'],
-                   map_radius_m=values['map_radius_m'], goal_blocked_timeout_s=values['goal_blocked_timeout_s'],
+                   goal_blocked_timeout_s=values['goal_blocked_timeout_s'],
                    planner=planner,
                    goals=GoalRules(max_distance_m=values['max_goal_distance_m'],
                                    safe_distance_m=planner.safe_distance_m,
@@ -310,8 +309,7 @@ class FoqlPlannerNode(Node):
     # --- plans ------------------------------------------------------------------------------------------
     def obstacle_points(self, alert_points, robot):
         settings = self.settings
-        near_map = self.map_points[np.hypot(*(self.map_points - robot).T) <= settings.map_radius_m]
-        points = np.vstack([np.asarray(alert_points, dtype=float).reshape(-1, 2), near_map])
+        points = np.asarray(alert_points, dtype=float).reshape(-1, 2)
         if settings.use_landmarks and len(self.landmarks):
             near = self.landmarks[np.hypot(*(self.landmarks - robot).T) <= settings.landmark_radius]
             points = np.vstack([points, near])
