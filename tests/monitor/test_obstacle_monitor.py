@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 
 from nao_foql_planner.local_map import LocalMap
-from nao_foql_planner.obstacle_monitor import (AWAITING_PLAN, FOLLOWING, HOLDING, WALKING, MonitorConfig,
-                                               ObstacleMonitor, base_to_map, scan_points_in_base)
+from nao_foql_planner.obstacle_monitor import AWAITING_PLAN, FOLLOWING, HOLDING, WALKING, MonitorConfig, ObstacleMonitor
 
 ANGLE_MIN = -math.radians(120)
 INCREMENT = math.radians(0.36)
@@ -28,51 +27,88 @@ def scan_of_poles(poles, pose=(0.0, 0.0, 0.0)):
     return ranges
 
 
+class ExactMap:
+    """The part of LocalMap the monitor uses, holding given points exactly: thresholds to the last bit."""
+
+    def __init__(self):
+        self.points = np.empty((0, 2))
+        self.reported = np.zeros(0, dtype=bool)
+
+    def add(self, points):
+        self.points = np.vstack([self.points, np.asarray(points, dtype=float).reshape(-1, 2)])
+        self.reported = np.append(self.reported, np.zeros(len(points), dtype=bool))
+
+    def _within(self, centre, radius):
+        return np.hypot(*(self.points - np.asarray(centre)).T) <= radius
+
+    def occupied_points(self, centre_xy, radius_m):
+        return self.points[self._within(centre_xy, radius_m)]
+
+    def mark_reported(self, centre_xy, radius_m):
+        self.reported |= self._within(centre_xy, radius_m)
+
+    def clear_reported(self):
+        self.reported[:] = False
+
+    def is_reported(self, points_xy, radius_m):
+        known = self.points[self.reported]
+        return np.array([bool(len(known)) and np.hypot(*(known - p).T).min() <= radius_m for p in points_xy],
+                        dtype=bool)
+
+
 class Robot:
     """A monitor with its map, fed scans of poles as the node does (map first, then the decision)."""
 
-    def __init__(self, config=CONFIG):
-        self.map = LocalMap()
+    def __init__(self, config=CONFIG, local_map=None):
+        self.map = LocalMap() if local_map is None else local_map
         self.monitor = ObstacleMonitor(self.map, config)
         self.t = 0.0
 
     def scan(self, poles, pose, goal=(3.0, 0.0)):
         self.t += 0.1
-        ranges = scan_of_poles(poles, pose)
-        self.map.update(ranges, ANGLE_MIN, INCREMENT, 0.02, 5.6, pose)
-        points = scan_points_in_base(ranges, ANGLE_MIN, INCREMENT, 0.02, 5.6, self.monitor.config)
-        return self.monitor.update(points, pose, goal, self.t)
+        self.map.update(scan_of_poles(poles, pose), ANGLE_MIN, INCREMENT, 0.02, 5.6, pose)
+        return self.monitor.update(pose, goal, self.t)
 
-    def returns(self, points_base, pose=(0.0, 0.0, 0.0), goal=(3.0, 0.0), t=None):
-        """The decision for exact returns (base_link), without a scan: thresholds to the last bit."""
+    def decide(self, pose=(0.0, 0.0, 0.0), goal=(3.0, 0.0), t=None):
         self.t = self.t + 0.1 if t is None else t
-        return self.monitor.update(np.asarray(points_base, dtype=float), pose, goal, self.t)
+        return self.monitor.update(pose, goal, self.t)
 
 
-def test_invalid_returns_are_dropped():
-    ranges = np.array([1.0, np.inf, np.nan, 0.01, 6.0, 2.0, -np.inf])
-    result = scan_points_in_base(ranges, 0.0, math.pi / 2, 0.02, 5.6, CONFIG)
-    np.testing.assert_allclose(result, [[1.0, 0.0], [0.0, 2.0]], atol=1e-12)
+def exact(points):
+    """A Robot on an ExactMap holding points (map frame)."""
+    local_map = ExactMap()
+    local_map.add(points)
+    return Robot(local_map=local_map)
 
 
-def test_laser_offset_is_applied():
+def on_circle(radius, count, centre=(0.0, 0.0), spread=0.0):
+    """count map points exactly `radius` from centre straight ahead (+x), spread apart in angle."""
+    angles = spread * (np.arange(count) - (count - 1) / 2)
+    return np.column_stack([centre[0] + radius * np.cos(angles), centre[1] + radius * np.sin(angles)])
+
+
+def test_the_laser_pose_includes_the_offset():
     config = MonitorConfig(laser_x=0.05, laser_yaw=math.pi / 2)
-    np.testing.assert_allclose(scan_points_in_base([1.0], 0.0, 0.1, 0.02, 5.6, config), [[0.05, 1.0]], atol=1e-12)
     np.testing.assert_allclose(config.laser_pose((1.0, 2.0, math.pi / 2)), (1.0, 2.05, math.pi), atol=1e-12)
 
 
-def test_base_to_map_rotates_and_translates():
-    np.testing.assert_allclose(base_to_map([[1.0, 0.0]], (1.0, 2.0, math.pi / 2)), [[1.0, 3.0]], atol=1e-12)
-
-
 def test_the_trigger_distance_is_inclusive_to_the_last_bit():
-    assert Robot().returns([[0.35, 0.0]] * 3) is not None
-    assert Robot().returns([[math.nextafter(0.35, 1.0), 0.0]] * 3) is None
+    assert exact([[0.35, 0.0]] * 3).decide() is not None
+    assert exact([[math.nextafter(0.35, 1.0), 0.0]] * 3).decide() is None
 
 
-def test_min_beams_returns_are_needed():
-    assert Robot().returns([[0.35, 0.0]] * 2) is None
-    assert Robot().returns([[0.35, 0.0]] * 2 + [[0.2, 0.1]]) is not None
+def test_min_beams_points_are_needed():
+    assert exact([[0.35, 0.0]] * 2).decide() is None
+    assert exact([[0.35, 0.0]] * 2 + [[0.2, 0.1]]).decide() is not None
+
+
+def test_map_points_seen_before_trigger_even_when_this_scan_sees_them_farther():
+    robot = Robot()
+    robot.scan([(0.5, 0.0, 0.05)], (0.11, 0.0, 0.0))   # 0.34 m: triggers on this scan's returns
+    assert robot.monitor.state == AWAITING_PLAN
+    robot.monitor.new_goal()
+    # A new goal forgets the plan, not the map: the pole still in it triggers with no new scan.
+    assert robot.decide(pose=(0.11, 0.0, 0.0)) is not None
 
 
 def test_triggers_at_the_trigger_distance_not_before():
@@ -81,7 +117,7 @@ def test_triggers_at_the_trigger_distance_not_before():
     alert = robot.scan([(0.50, 0.0, 0.05)], (0.11, 0.0, 0.0))           # surface at 0.34 m
     assert alert is not None
     assert alert.d_ro == pytest.approx(0.34, abs=1e-3)
-    assert alert.beams_in_range >= 3 and 'returns ahead' in alert.reason
+    assert alert.beams_in_range >= 3 and 'points ahead' in alert.reason
     assert np.all(np.hypot(*(alert.obstacle_points - [0.11, 0.0]).T) <= 1.5)
 
 
@@ -109,12 +145,13 @@ def test_alert_points_come_from_the_map_with_far_sides_seen_before():
 
 
 def test_after_an_alert_nothing_triggers_until_the_plan_or_the_timeout():
-    robot = Robot()
-    assert robot.returns([[0.3, 0.0]] * 3, t=5.0) is not None
+    robot = exact([[0.3, 0.0]] * 3)
+    assert robot.decide(t=5.0) is not None
     assert robot.monitor.state == AWAITING_PLAN
-    assert robot.returns([[0.2, 0.0]] * 3, t=5.1) is None
-    assert robot.returns([[0.2, 0.0]] * 3, t=5.0 + CONFIG.plan_timeout_s) is None
-    assert robot.returns([[0.2, 0.0]] * 3, t=5.0 + CONFIG.plan_timeout_s + 1e-6) is not None  # no answer: again
+    robot.map.add([[0.2, 0.0]] * 3)
+    assert robot.decide(t=5.1) is None
+    assert robot.decide(t=5.0 + CONFIG.plan_timeout_s) is None
+    assert robot.decide(t=5.0 + CONFIG.plan_timeout_s + 1e-6) is not None  # no answer: raised again
 
 
 def test_following_the_path_the_known_obstacle_does_not_retrigger():
@@ -126,13 +163,13 @@ def test_following_the_path_the_known_obstacle_does_not_retrigger():
     assert robot.scan([(0.5, 0.0, 0.05)], (0.3, 0.15, 0.0)) is None
 
 
-def test_following_the_path_a_new_obstacle_inside_the_safe_distance_retriggers():
-    robot = Robot()
-    robot.scan([(0.5, 0.0, 0.05)], (0.11, 0.0, 0.0))
-    robot.monitor.path_received([(0.1 * k, 0.4) for k in range(15)])
-    assert robot.returns([[0.3, 0.0]] * 3, pose=(0.5, 0.4, 0.0)) is not None   # new, at exactly the safe distance
-    robot.monitor.path_received([(0.5 + 0.1 * k, 0.4) for k in range(15)])
-    assert robot.returns([[math.nextafter(0.3, 1.0), 0.0]] * 3, pose=(0.5, 0.4, 0.0)) is None
+@pytest.mark.parametrize('distance, triggers', [(0.3, True), (math.nextafter(0.3, 1.0), False)])
+def test_following_the_path_a_new_obstacle_triggers_at_the_safe_distance(distance, triggers):
+    robot = exact([[0.35, 0.0]] * 3)
+    assert robot.decide() is not None
+    robot.monitor.path_received([(0.0, 0.1 * k) for k in range(15)])
+    robot.map.add([[0.0, -distance]] * 3)   # new, to the right, off the path
+    assert (robot.decide(goal=(3.0, -3.0)) is not None) is triggers
 
 
 def test_after_the_path_a_known_obstacle_triggers_only_inside_the_safe_distance():
@@ -141,9 +178,15 @@ def test_after_the_path_a_known_obstacle_triggers_only_inside_the_safe_distance(
     robot.monitor.path_received([(0.1, 0.0), (0.1, 0.1)])
     assert robot.monitor.pose_update((0.1, 0.1)) and robot.monitor.state == WALKING
     assert robot.scan([(0.5, 0.0, 0.05)], (0.11, 0.0, 0.0)) is None            # 0.34 m, known
-    # Returns on the known pole's surface (0.45, 0) from x = 0.15: exactly the safe distance, then just beyond.
-    assert robot.returns([[math.nextafter(0.3, 1.0), 0.0]] * 3, pose=(0.15, 0.0, 0.0)) is None
-    assert robot.returns([[0.3, 0.0]] * 3, pose=(0.15, 0.0, 0.0)) is not None
+
+
+@pytest.mark.parametrize('distance, triggers', [(0.3, True), (math.nextafter(0.3, 1.0), False)])
+def test_a_known_obstacle_triggers_at_exactly_the_safe_distance(distance, triggers):
+    robot = exact([[0.35, 0.0]] * 3)
+    robot.decide()
+    robot.monitor.path_received([])                # walking again; those points are known now
+    assert robot.decide(pose=(0.35 - distance, 0.0, 0.0)) is not None if triggers else \
+        robot.decide(pose=(0.35 - distance, 0.0, 0.0)) is None
 
 
 def test_a_new_goal_forgets_what_was_known_and_the_path():
@@ -156,21 +199,22 @@ def test_a_new_goal_forgets_what_was_known_and_the_path():
 
 
 def test_an_empty_path_means_walking_with_nothing_suppressed():
-    robot = Robot()
-    robot.returns([[0.3, 0.0]] * 3)
+    robot = exact([[0.3, 0.0]] * 3)
+    robot.decide()
     robot.monitor.path_received([])
     assert robot.monitor.state == WALKING
-    assert robot.returns([[0.34, 0.0]] * 3) is not None    # 0.34 m triggers: the threshold is 0.35 m again
+    robot.map.add([[0.0, 0.34]] * 3)
+    assert robot.decide(goal=(0.0, 3.0)) is not None   # new points at 0.34 m trigger: the threshold is 0.35 m
 
 
 def test_holding_nothing_triggers_until_a_new_goal():
-    robot = Robot()
+    robot = exact([[0.1, 0.0]] * 5)
     robot.monitor.hold()
-    assert robot.returns([[0.1, 0.0]] * 5) is None
+    assert robot.decide() is None
     robot.monitor.path_received([(0.0, 0.0), (0.1, 0.0)])
     assert robot.monitor.state == HOLDING
     robot.monitor.new_goal()
-    assert robot.returns([[0.1, 0.0]] * 5) is not None
+    assert robot.decide() is not None
 
 
 def test_map_points_close_to_the_rest_of_the_path_ask_for_a_new_plan():
@@ -204,4 +248,4 @@ def test_bad_configuration_names_the_field(field, value):
 
 def test_non_finite_pose_is_rejected():
     with pytest.raises(ValueError, match='pose'):
-        Robot().returns(np.zeros((0, 2)), pose=(math.nan, 0.0, 0.0))
+        Robot().decide(pose=(math.nan, 0.0, 0.0))

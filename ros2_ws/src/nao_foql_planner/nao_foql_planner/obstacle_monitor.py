@@ -3,13 +3,17 @@
 The monitor owns the local obstacle map (local_map.py): each scan marks its
 returns and clears the free space along its beams, so the map holds what the
 robot has seen near it (far sides seen later included) in bounded memory. The
-alert carries the map's points near the robot, and path validation checks the
-followed path against them.
+monitor decides on the map's points, which are exact laser returns: this
+scan's and the ones seen before that are still there. The alert carries them
+and the planner builds its board from them, so trigger and plan see the same
+obstacles (deciding on this scan's returns alone, the robot triggered 0.328 m
+from the cylinder's nearest return while returns seen a moment earlier lay
+within the planner's 0.32 m, and every plan began in the danger area).
 
-d_ro is the smallest distance from the robot's centre (base_link) to a laser
-return. A single noisy beam must not start a plan, so a trigger needs at least
-`min_beams` returns inside the trigger distance (as Nav2's Collision Monitor
-counts points in a polygon). Only returns ahead count, "ahead" meaning toward
+d_ro is the smallest distance from the robot's centre (base_link) to a map
+point. A single noisy beam must not start a plan, so a trigger needs at least
+`min_beams` points inside the trigger distance (as Nav2's Collision Monitor
+counts points in a polygon). Only points ahead count, "ahead" meaning toward
 the goal (else along the heading): an obstacle already passed, seen sideways by
 the 240 degree laser, needs no avoidance.
 
@@ -42,8 +46,8 @@ WALKING, AWAITING_PLAN, FOLLOWING, HOLDING = 'walking', 'awaiting_plan', 'follow
 class MonitorConfig:
     trigger_distance: float = 0.35   # d_ro threshold [m] (paper)
     safe_distance: float = 0.3       # danger radius [m] (paper); re-trigger threshold for known or while avoiding
-    min_beams: int = 3               # returns needed inside the trigger distance (or violating the path)
-    sector_half_angle: float = math.radians(90.0)  # returns within this angle of the goal direction count
+    min_beams: int = 3               # map points needed inside the trigger distance (or violating the path)
+    sector_half_angle: float = math.radians(90.0)  # points within this angle of the goal direction count
     perception_radius: float = 1.5   # map points within this range go into the alert [m]
     same_obstacle_radius: float = 0.15  # a return this close to a reported cell is a known obstacle [m]
     path_clearance: float = 0.27     # map points closer than this to the rest of the path invalidate it [m]
@@ -82,31 +86,10 @@ class MonitorConfig:
                 yaw + self.laser_yaw)
 
 
-def scan_points_in_base(ranges, angle_min, angle_increment, range_min, range_max, config):
-    """The returns of a LaserScan as (N, 2) points in base_link.
-
-    Only finite ranges within [range_min, range_max] are returns: +inf is "no return within range",
-    NaN and -inf are erroneous readings (REP 117), both say nothing about an obstacle.
-    """
-    ranges = np.asarray(ranges, dtype=float)
-    angles = angle_min + angle_increment * np.arange(ranges.size) + config.laser_yaw
-    valid = np.isfinite(ranges) & (ranges >= range_min) & (ranges <= range_max)
-    r, a = ranges[valid], angles[valid]
-    return np.column_stack([config.laser_x + r * np.cos(a), config.laser_y + r * np.sin(a)])
-
-
-def base_to_map(points, pose):
-    """(N, 2) base_link points -> map, for a robot pose (x, y, yaw) in map."""
-    x, y, yaw = pose
-    c, s = math.cos(yaw), math.sin(yaw)
-    points = np.asarray(points, dtype=float).reshape(-1, 2)
-    return np.column_stack([x + c * points[:, 0] - s * points[:, 1], y + s * points[:, 0] + c * points[:, 1]])
-
-
 @dataclass
 class Alert:
-    d_ro: float               # min distance to any return ahead [m]
-    beams_in_range: int       # returns ahead inside the threshold, or map points violating the path
+    d_ro: float               # min distance to any map point ahead [m]
+    beams_in_range: int       # map points ahead inside the threshold, or violating the path
     obstacle_points: np.ndarray  # (N, 2) map frame: the local map's points within perception_radius
     reason: str               # what triggered, for the log line
 
@@ -161,8 +144,8 @@ class ObstacleMonitor:
         nearest = np.linalg.norm(points[:, None, :] - rest[None, :, :], axis=2).min(axis=1)
         return int(np.count_nonzero(nearest < self.config.path_clearance))
 
-    def update(self, points_base, pose, goal_xy, t):
-        """An Alert if this scan (returns in base_link, robot pose in map, map already updated) must trigger."""
+    def update(self, pose, goal_xy, t):
+        """An Alert if the map (already updated with the scan taken at t) must trigger at pose (x, y, yaw)."""
         config = self.config
         if not np.all(np.isfinite(pose)):
             raise ValueError(f'pose must be finite, got {pose!r}')
@@ -172,9 +155,8 @@ class ObstacleMonitor:
             if t - self._alert_time <= config.plan_timeout_s:
                 return None
             self.state = WALKING  # the alert got no answer: look again
-        points_base = np.asarray(points_base, dtype=float).reshape(-1, 2)
-        distances = np.hypot(points_base[:, 0], points_base[:, 1])
-        points_map = base_to_map(points_base, pose)
+        points_map = self.map.occupied_points(pose[:2], config.perception_radius)
+        distances = np.hypot(points_map[:, 0] - pose[0], points_map[:, 1] - pose[1])
         reference = pose[2] if goal_xy is None else math.atan2(goal_xy[1] - pose[1], goal_xy[0] - pose[0])
         bearings = np.arctan2(points_map[:, 1] - pose[1], points_map[:, 0] - pose[0]) - reference
         ahead = np.abs(np.arctan2(np.sin(bearings), np.cos(bearings))) <= config.sector_half_angle
@@ -187,13 +169,11 @@ class ObstacleMonitor:
         blocking = self._path_violations(np.asarray(pose[:2], dtype=float)) if self.state == FOLLOWING else 0
         if max(close, blocking) < config.min_beams:
             return None
-        reason = (f'{close} returns ahead within {config.trigger_distance if self.state == WALKING else config.safe_distance:g} m'
+        reason = (f'{close} obstacle points ahead within {config.trigger_distance if self.state == WALKING else config.safe_distance:g} m'
                   if close >= config.min_beams else
                   f'{blocking} obstacle points within {config.path_clearance:g} m of the rest of the path')
         self.map.mark_reported(pose[:2], config.perception_radius)
         self.state, self._path, self._alert_time = AWAITING_PLAN, np.empty((0, 2)), t
         return Alert(d_ro=float(distances[ahead].min()) if ahead.any() else float(distances.min()),
-                     beams_in_range=max(close, blocking),
-                     obstacle_points=self.map.occupied_points(pose[:2], config.perception_radius),
-                     reason=reason)
+                     beams_in_range=max(close, blocking), obstacle_points=points_map, reason=reason)
 

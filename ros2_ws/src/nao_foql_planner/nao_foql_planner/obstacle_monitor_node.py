@@ -33,7 +33,7 @@ from sensor_msgs.msg import LaserScan
 
 from nao_foql_planner import parameters
 from nao_foql_planner.local_map import LocalMap, LocalMapConfig
-from nao_foql_planner.obstacle_monitor import MonitorConfig, ObstacleMonitor, scan_points_in_base
+from nao_foql_planner.obstacle_monitor import MonitorConfig, ObstacleMonitor
 from nao_foql_planner.ros_main import run_node
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -68,7 +68,7 @@ def _specs():
                         runtime=True, low=0.01, high=10.0),
         parameters.Spec('safe_distance', monitor.safe_distance, 'danger radius: known obstacles, or new ones while '
                         'avoiding, trigger inside it [m]', runtime=True, low=0.01, high=10.0),
-        parameters.Spec('min_beams', monitor.min_beams, 'returns (or map points) needed to trigger', runtime=True,
+        parameters.Spec('min_beams', monitor.min_beams, 'map points needed to trigger', runtime=True,
                         low=1, high=1000),
         parameters.Spec('sector_half_angle_deg', math.degrees(monitor.sector_half_angle), 'returns within this '
                         'angle of the goal direction count [deg]', runtime=True, low=0.001, high=180.0),
@@ -224,9 +224,7 @@ class ObstacleMonitorNode(Node):
         self.update_ms.append((time.perf_counter() - began) * 1e3)
         if self.goal is None or stamp < self.goal_stamp:
             return  # nothing to avoid yet, or a scan taken before the goal in force was accepted
-        points = scan_points_in_base(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min,
-                                     msg.range_max, config)
-        alert = self.monitor.update(points, pose, self.goal, stamp.nanoseconds * 1e-9)
+        alert = self.monitor.update(pose, self.goal, stamp.nanoseconds * 1e-9)
         if alert is None:
             return
         self.publish_map()
