@@ -197,7 +197,6 @@ def test_a_duplicate_scan_and_a_scan_in_another_frame_are_dropped(ros_graph, rec
     assert 'resetting' not in feed.log()
 
 
-@pytest.mark.slow
 def test_two_more_scan_publishers_with_interleaved_stamps_corrupt_nothing(ros_graph, recording):
     """Beside the real scans, one node sends all +inf just after each, another all 0.0 just before (too late)."""
     feed = Feed(ros_graph)
