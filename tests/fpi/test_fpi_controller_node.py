@@ -222,3 +222,48 @@ def test_a_stop_signal_exits_cleanly(controller, ros_graph, sig):
     controller.process.popen.send_signal(sig)
     assert ros_graph.wait_for_exit(controller.process, 20.0) == 0
     assert 'Traceback' not in controller.log() and 'terminate called' not in controller.log()
+
+
+def test_a_tick_without_a_fresh_pose_waits_for_the_next_pose(ros_graph):
+    """In sim time driven by the test: the command of a tick whose pose is older than fresh_pose_age_s
+    comes only with the next pose (the simulator's lockstep then waits for localization)."""
+    import time
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+    clock = ros_graph.node.create_publisher(Clock, '/clock', 10)
+    controller = Controller(ros_graph, '--ros-args', '-p', 'use_sim_time:=true')
+    ros_graph.spin_until(lambda: clock.get_subscription_count() > 0, 30.0, 'the controller on /clock')
+    ros_graph.node.destroy_timer(controller.pose_timer)
+
+    def at(t):
+        return Time(sec=int(t), nanosec=int(round((t % 1) * 1e9)))
+
+    def pose(t):
+        msg = PoseWithCovarianceStamped()
+        msg.header.frame_id = 'map'
+        msg.header.stamp = at(t)
+        msg.pose.pose.orientation.w = 1.0
+        controller.poses.publish(msg)
+
+    def quiet_for(seconds):
+        """No command for `seconds` of wall time (the absence of a message needs a wait)."""
+        count, until = len(controller.commands), time.monotonic() + seconds
+        ros_graph.spin_until(lambda: len(controller.commands) > count or time.monotonic() > until, seconds + 1,
+                             'quiet')
+        return len(controller.commands) == count
+
+    goal = controller.send_goal(2.0, 0.0)
+    goal.header.stamp = at(10.0)
+    controller.goals.publish(goal)
+    t = 10.0
+    while not controller.commands or not forward(controller.commands[-1]):  # 10 Hz, a fresh pose each tick
+        t += 0.1
+        pose(t - 0.1)
+        clock.publish(Clock(clock=at(t)))
+        quiet_for(0.3)
+        assert t < 20.0, controller.log()
+    clock.publish(Clock(clock=at(t + 0.25)))   # the ticks of t + 0.1 and t + 0.2 have a pose 0.2-0.3 s old
+    assert quiet_for(1.0), 'a tick steered by a pose older than fresh_pose_age_s'
+    pose(t + 0.25)
+    ros_graph.spin_until(lambda: controller.commands and forward(controller.commands[-1]), 10.0,
+                         'the waiting tick answered by the pose')

@@ -163,8 +163,8 @@ def test_following_the_path_the_known_obstacle_does_not_retrigger():
     assert robot.scan([(0.5, 0.0, 0.05)], (0.3, 0.15, 0.0)) is None
 
 
-@pytest.mark.parametrize('distance, triggers', [(0.3, True), (math.nextafter(0.3, 1.0), False)])
-def test_following_the_path_a_new_obstacle_triggers_at_the_safe_distance(distance, triggers):
+@pytest.mark.parametrize('distance, triggers', [(0.35, True), (math.nextafter(0.35, 1.0), False)])
+def test_following_the_path_a_new_obstacle_triggers_at_the_trigger_distance(distance, triggers):
     robot = exact([[0.35, 0.0]] * 3)
     assert robot.decide() is not None
     robot.monitor.path_received([(0.0, 0.1 * k) for k in range(15)])

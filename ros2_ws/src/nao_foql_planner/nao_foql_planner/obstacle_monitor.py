@@ -25,11 +25,15 @@ States, one goal at a time (the goal in force on /foql/goal):
   another plan.
 - awaiting_plan: an alert was raised; no new one until its path arrives (or
   `plan_timeout_s` passes, in case the alert was lost: then walking again).
-- following: an avoidance path is followed. A new return (not known) ahead
-  closer than the safe distance re-triggers, and so does the path itself when
-  at least `min_beams` map points lie closer than `path_clearance` to the rest
-  of it: the board was built from what was seen then, and what is seen now
-  says the path is no longer safe. At the path's end: walking.
+- following: an avoidance path is followed. A new obstacle (points not known)
+  ahead triggers at the trigger distance, as when walking: on a long course the
+  avoidance of one obstacle leads toward the next, and waiting for the safe
+  distance started every such plan inside the danger area. Known points (the
+  obstacle being avoided, whose edge the path follows at the safe distance)
+  do not trigger; the path itself does when at least `min_beams` map points lie
+  closer than `path_clearance` to the rest of it: the board was built from
+  what was seen then, and what is seen now says the path is no longer safe.
+  At the path's end: walking.
 - holding: the goal is unreachable (the planner said so); nothing triggers.
 A new goal resets everything to walking and forgets which cells were known,
 so no state left from the old goal can blind the monitor.
@@ -45,12 +49,12 @@ WALKING, AWAITING_PLAN, FOLLOWING, HOLDING = 'walking', 'awaiting_plan', 'follow
 @dataclass(frozen=True)
 class MonitorConfig:
     trigger_distance: float = 0.35   # d_ro threshold [m] (paper)
-    safe_distance: float = 0.3       # danger radius [m] (paper); re-trigger threshold for known or while avoiding
+    safe_distance: float = 0.3       # danger radius [m] (paper); known obstacles trigger inside it when walking
     min_beams: int = 3               # map points needed inside the trigger distance (or violating the path)
     sector_half_angle: float = math.radians(90.0)  # points within this angle of the goal direction count
     perception_radius: float = 1.5   # map points within this range go into the alert [m]
     same_obstacle_radius: float = 0.15  # a return this close to a reported cell is a known obstacle [m]
-    path_clearance: float = 0.27     # map points closer than this to the rest of the path invalidate it [m]
+    path_clearance: float = 0.3      # map points closer than this to the rest of the path invalidate it [m]
     path_end_tolerance: float = 0.15  # the path is finished when the robot is this close to its end [m]
     plan_timeout_s: float = 10.0     # an alert unanswered this long is raised again [s]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
@@ -162,7 +166,7 @@ class ObstacleMonitor:
         ahead = np.abs(np.arctan2(np.sin(bearings), np.cos(bearings))) <= config.sector_half_angle
         known = self.map.is_reported(points_map, config.same_obstacle_radius)
         if self.state == FOLLOWING:
-            threshold = np.where(known, -np.inf, config.safe_distance)
+            threshold = np.where(known, -np.inf, config.trigger_distance)
         else:
             threshold = np.where(known, config.safe_distance, config.trigger_distance)
         close = int(np.count_nonzero(ahead & (distances <= threshold)))

@@ -66,8 +66,8 @@ def _specs():
     specs = [
         parameters.Spec('trigger_distance', monitor.trigger_distance, 'd_ro threshold of the paper [m]',
                         runtime=True, low=0.01, high=10.0),
-        parameters.Spec('safe_distance', monitor.safe_distance, 'danger radius: known obstacles, or new ones while '
-                        'avoiding, trigger inside it [m]', runtime=True, low=0.01, high=10.0),
+        parameters.Spec('safe_distance', monitor.safe_distance, 'danger radius: known obstacles trigger inside it '
+                        'when walking [m]', runtime=True, low=0.01, high=10.0),
         parameters.Spec('min_beams', monitor.min_beams, 'map points needed to trigger', runtime=True,
                         low=1, high=1000),
         parameters.Spec('sector_half_angle_deg', math.degrees(monitor.sector_half_angle), 'returns within this '

@@ -14,6 +14,13 @@ straight line. The robot stands while the goal is unreachable
 
 The command goes to /cmd_vel_nav, not to the robot: the safety stop
 (nao_safety) republishes it on /cmd_vel or stops the robot.
+
+A command is computed only from a pose at most `fresh_pose_age_s` old (one
+scan period and a little): when FastSLAM lags, the tick waits for its next
+pose instead of steering by an old belief. The simulator runs in lockstep
+with the commands, so this also holds the simulated world to the pace of
+localization: as fast as possible (real-time factor 0), FastSLAM dropped
+scans and its error grew to 0.11 m RMSE without it.
 """
 import math
 import signal
@@ -67,6 +74,8 @@ def _specs():
                         'than this [rad]', runtime=True, low=0.001, high=math.pi),
         parameters.Spec('pose_timeout', 0.5, '/slam/pose older than this: zero velocity [s]', runtime=True,
                         low=0.001, high=60.0),
+        parameters.Spec('fresh_pose_age_s', 0.15, 'a control tick with an older pose waits for the next one '
+                        '(up to pose_timeout) [s]', runtime=True, low=0.001, high=60.0),
     ]
     for axis in AXES:
         for term in ('kp', 'ki', 'alpha'):
@@ -88,6 +97,7 @@ class Settings:
     cmd_vel_topic: str
     tracker: TrackerConfig
     pose_timeout_s: float
+    fresh_pose_age_s: float
 
     @classmethod
     def from_values(cls, values):
@@ -102,7 +112,11 @@ class Settings:
         if isinstance(timeout, bool) or not (isinstance(timeout, (int, float)) and math.isfinite(timeout)
                                              and timeout > 0.0):
             raise ValueError(f'pose_timeout must be a number > 0 s, got {timeout!r}')
-        return cls(cmd_vel_topic=values['cmd_vel_topic'], tracker=tracker, pose_timeout_s=float(timeout))
+        fresh = values['fresh_pose_age_s']
+        if not fresh <= timeout:
+            raise ValueError(f'fresh_pose_age_s ({fresh}) must not exceed pose_timeout ({timeout})')
+        return cls(cmd_vel_topic=values['cmd_vel_topic'], tracker=tracker, pose_timeout_s=float(timeout),
+                   fresh_pose_age_s=float(fresh))
 
 
 class FpiControllerNode(Node):
@@ -120,6 +134,7 @@ class FpiControllerNode(Node):
         self.holding = None         # reason the robot holds still, or None
         self.unreachable = False    # the planner gave up on the goal in force: stand until a new goal
         self.awaiting_plan = False  # an obstacle alert was raised and its path has not arrived yet
+        self.tick_waiting = False   # a control tick waits for a fresh pose
         self.early = {}             # the newest alert and path not (yet) for the goal in force: they may
                                     # overtake /foql/goal on the way here, so they are looked at again
         self.cmd_publisher = self.create_publisher(Twist, self.settings.cmd_vel_topic, 10)
@@ -159,6 +174,8 @@ class FpiControllerNode(Node):
         self.pose, self.pose_stamp = values, stamp
         if self.goal is not None and not self.tracker.has_path and self.holding is None:
             self.restart_trajectory()
+        if self.tick_waiting:
+            self.on_timer()
 
     def on_goal(self, msg):
         goal = np.array([msg.pose.position.x, msg.pose.position.y])
@@ -242,6 +259,10 @@ class FpiControllerNode(Node):
             self.cmd_publisher.publish(stop)
             return
         age = self.get_clock().now() - self.pose_stamp
+        self.tick_waiting = Duration(seconds=self.settings.fresh_pose_age_s) < age <= \
+            Duration(seconds=self.settings.pose_timeout_s)
+        if self.tick_waiting:
+            return  # on_pose runs this tick when the next pose comes
         if age > Duration(seconds=self.settings.pose_timeout_s):
             self.get_logger().warn(f'/slam/pose is stale ({age.nanoseconds * 1e-9:.2f} s > '
                                    f'{self.settings.pose_timeout_s:.2f} s): zero velocity',
