@@ -182,6 +182,11 @@ def node_overrides(args, scenario):
     sim_time = args.robot == 'sim'
     overrides = {name: [f'use_sim_time:={str(sim_time).lower()}'] for name in NODE_SPECS}
     overrides['nao_sim'] += [f'scenario:={scenario.source}', f'gui:={str(args.gui).lower()}']
+    if sim_time:
+        # Sim stamps are exact and the simulator waits for every command (lockstep): each control tick can
+        # wait for the pose of the very scan taken at it, so FastSLAM and the monitor never fall a scan
+        # behind, at any real-time factor. A real robot's stamps carry latency: its params file keeps 0.15 s.
+        overrides['fpi_controller'].append('fresh_pose_age_s:=0.05')
     if args.seed is not None:
         overrides['nao_sim'].append(f'seed:={args.seed}')
         overrides['foql_planner'].append(f'seed:={args.seed}')

@@ -8,7 +8,7 @@ expected outcome when it ends as its scenario says (`expected` in the scenario f
 
 Figures per scenario and factor (keys `<scenario>.rtf<factor>.<figure>`): expected_rate, collisions (robot
 into something), min_clearance_m (true pose to obstacle surfaces, the worst run), time_to_goal_s (median sim
-time of the runs that reached the goal), end_time_s (median sim time of the runs that ended as unreachable),
+time from the goal's acceptance to its arrival, runs that reached it), end_time_s (median sim time of the runs that ended as unreachable),
 alert_to_path_ms_p50/p99 (bringup receiving an alert, then the path: the plan and two DDS hops),
 map_update_ms_p99 (the obstacle monitor's own measure of its map updates, worst run), safety_stops (runs in
 which the safety stop fired on an obstacle), runs. Totals over everything carry no scenario prefix.
@@ -75,8 +75,8 @@ def figures(runs, expected):
         'expected_rate': len(ok) / len(runs) if runs else float('nan'),
         'collisions': int(sum(run.get('collisions') or 0 for run in runs)),
         'min_clearance_m': min(clearances) if clearances else float('nan'),
-        'time_to_goal_s': median([run['sim_time_s'] for run in runs if run['exit_code'] == 0
-                                  and run.get('sim_time_s') is not None]),
+        'time_to_goal_s': median([run['time_to_goal_s'] for run in runs if run['exit_code'] == 0
+                                  and run.get('time_to_goal_s') is not None]),
         'end_time_s': median([run['sim_time_s'] for run in runs if run['exit_code'] == 3
                               and run.get('sim_time_s') is not None]),
         'alert_to_path_ms_p50': percentile(latencies, 50),

@@ -56,6 +56,7 @@ class MissionMonitor:
         self.goal_in_force = None       # (x, y) in map from /foql/goal
         self.goal_in_force_stamp = None
         self.belief_reached = None      # the goal (x, y) the controller says it reached, or None
+        self.reached_at = None          # sim time of the controller's first goal_reached for the goal in force
         self.unreachable_reason = None
         self.goal_rejections = []
         self.safety_stops = []          # (sim time, reason, closest) each time the safety stop engaged
@@ -125,7 +126,7 @@ class MissionMonitor:
         self.goal_in_force, self.goal_in_force_stamp = goal, stamp_s(msg.header)
         self.unreachable_reason = None
         if self.belief_reached is not None and not self._same(self.belief_reached, goal):
-            self.belief_reached = None
+            self.belief_reached, self.reached_at = None, None
 
     def _on_goal_status(self, msg):
         if msg.status == GoalStatus.REJECTED:
@@ -172,6 +173,8 @@ class MissionMonitor:
 
     def _on_error(self, msg):
         if msg.goal_reached:
+            if self.belief_reached is None:
+                self.reached_at = stamp_s(msg.header)
             self.belief_reached = np.array([msg.goal.x, msg.goal.y])
 
     def _on_landmarks(self, msg):
@@ -288,6 +291,8 @@ class MissionMonitor:
             'collisions': int(self.status.collisions) if self.status is not None else None,
             'min_clearance_m': self.min_clearance(),
             'sim_time_s': float(self.status.sim_time) if self.status is not None else None,
+            'time_to_goal_s': (self.reached_at - self.goal_in_force_stamp
+                               if self.reached_at is not None and self.goal_in_force_stamp is not None else None),
             'wall_time_s': float(wall_time_s),
             'final_goal_error_m': self.distance_to_goal(self.true_path) if self.has_truth else None,
             'final_goal_error_belief_m': self.distance_to_goal(self.slam_path),

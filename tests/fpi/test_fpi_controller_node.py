@@ -10,6 +10,7 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
 from nao_foql_msgs.msg import GoalStatus, ObstacleAlert, TrackingError
 from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Header
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 MODULE = 'nao_fpi_controller.fpi_controller_node'
@@ -27,6 +28,8 @@ class Controller:
         self.alerts = node.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
         self.statuses = node.create_publisher(GoalStatus, '/foql/goal_status', LATCHED)
         self.poses = node.create_publisher(PoseWithCovarianceStamped, '/slam/pose', 10)
+        self.checks = node.create_publisher(Header, '/foql/monitor/checked', 10)
+        self.monitor_checks = True  # the obstacle monitor's announcement of each scan it checked
         self.pose = (0.0, 0.0, 0.0)
         self.pose_timer = node.create_timer(0.05, self.publish_pose)
         self.commands = graph.subscribe('/cmd_vel_nav', Twist)
@@ -46,6 +49,8 @@ class Controller:
         msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
         msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
         self.poses.publish(msg)
+        if self.monitor_checks:
+            self.checks.publish(Header(stamp=msg.header.stamp, frame_id='map'))
 
     def send_goal(self, x, y, frame='map'):
         goal = PoseStamped()
@@ -244,6 +249,7 @@ def test_a_tick_without_a_fresh_pose_waits_for_the_next_pose(ros_graph):
         msg.header.stamp = at(t)
         msg.pose.pose.orientation.w = 1.0
         controller.poses.publish(msg)
+        controller.checks.publish(Header(stamp=at(t), frame_id='map'))
 
     def quiet_for(seconds):
         """No command for `seconds` of wall time (the absence of a message needs a wait)."""
@@ -267,3 +273,13 @@ def test_a_tick_without_a_fresh_pose_waits_for_the_next_pose(ros_graph):
     pose(t + 0.25)
     ros_graph.spin_until(lambda: controller.commands and forward(controller.commands[-1]), 10.0,
                          'the waiting tick answered by the pose')
+
+
+def test_a_silent_obstacle_monitor_holds_the_robot(controller, ros_graph):
+    controller.send_goal(2.0, 0.0)
+    controller.wait_for_command(forward, 'a forward command')
+    controller.monitor_checks = False  # the monitor died or lags: poses come, checks do not
+    controller.wait_until_standing()
+    ros_graph.spin_until(lambda: 'the obstacle monitor has checked no scan' in controller.log(), 10.0, 'why')
+    controller.monitor_checks = True
+    controller.wait_for_command(forward, 'walking again once scans are checked')

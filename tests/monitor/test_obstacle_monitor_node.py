@@ -143,11 +143,10 @@ def test_an_alert_for_the_goal_in_force_at_the_trigger_distance(monitor, ros_gra
     assert np.all(np.hypot(points[:, 0] - POLE[0], points[:, 1]) <= POLE[2] + 1e-3)
 
 
-def test_no_alert_without_a_goal_but_the_map_is_kept(monitor, ros_graph):
-    timer = ros_graph.node.create_timer(0.1, lambda: monitor.step([POLE], (0.2, 0.0, 0.0)))
-    ros_graph.spin_until(lambda: monitor.maps and 100 in monitor.maps[-1].data, 20.0, 'the map')
-    ros_graph.node.destroy_timer(timer)
-    assert not monitor.alerts
+def test_without_a_goal_yet_ahead_is_the_heading(monitor, ros_graph):
+    """The controller may walk toward a goal this node has not received yet: it watches the way anyway."""
+    alert, _ = monitor.walk_until_alert([POLE], start=0.08)
+    assert alert.d_ro <= 0.35
 
 
 def test_scans_out_of_order_or_in_another_frame_are_dropped_with_a_warning(monitor, ros_graph):
@@ -220,3 +219,12 @@ def test_a_stop_signal_exits_cleanly_while_scans_arrive(monitor, ros_graph, sig)
     ros_graph.node.destroy_timer(timer)
     assert 'Traceback' not in monitor.log() and 'terminate called' not in monitor.log()
     assert 'map updates: ' in monitor.log()  # what the updates cost, for the mission bench
+
+
+def test_every_checked_scan_is_announced_with_its_stamp_after_its_alert(monitor, ros_graph):
+    from std_msgs.msg import Header
+    checked = ros_graph.subscribe('/foql/monitor/checked', Header)
+    alert, _ = monitor.walk_until_alert([POLE], start=0.08)
+    ros_graph.spin_until(lambda: any(h.stamp == alert.header.stamp for h in checked), 10.0, 'the check')
+    stamps = [(h.stamp.sec, h.stamp.nanosec) for h in checked]
+    assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps)

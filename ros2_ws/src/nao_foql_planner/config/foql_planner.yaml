@@ -17,7 +17,7 @@ foql_planner:
     goal_blocked_timeout_s: 3.0
     progress_timeout_s: 40.0          # walking time (planning excluded) without progress [s]
     progress_min_improvement_m: 0.1
-    max_plans_without_progress: 10
+    max_plans_without_progress: 20
     # Checkerboard model and learners (defaults from the paper).
     cell_size_m: 0.1
     margin_m: 0.4

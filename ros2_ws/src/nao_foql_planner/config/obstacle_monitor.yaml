@@ -9,8 +9,9 @@ obstacle_monitor:
     sector_half_angle_deg: 90.0  # only returns within this angle of the goal direction count
     perception_radius: 1.5       # map points within this range go into the alert [m]
     same_obstacle_radius: 0.15   # a return this close to a reported map cell belongs to a known obstacle [m]
-    path_clearance: 0.3          # map points this close to the rest of the followed path ask for a new plan [m]
-                                 # (the planner keeps 0.32 m; 0.27 let new paths pass 0.273 m from a next obstacle)
+    path_clearance: 0.27         # map points this close to the rest of the followed path ask for a new plan [m]
+                                 # (the planner keeps 0.32 m: at 0.30 m new noisy returns of the walls of the
+                                 # narrow passage invalidated every plan through it)
     path_end_tolerance: 0.15     # the avoidance path is finished this close to its end [m]
     plan_timeout_s: 10.0         # an alert with no answer this long is raised again [s]
     pose_timeout: 0.5            # a scan whose /slam/pose does not come within this is dropped [s]

@@ -99,7 +99,7 @@ SPECS = [
                     'it is unreachable [s]', runtime=True, low=1.0, high=3600.0),
     parameters.Spec('progress_min_improvement_m', 0.1, 'a drop of the distance to the goal by this much is '
                     'progress [m]', runtime=True, low=0.001, high=10.0),
-    parameters.Spec('max_plans_without_progress', 10, 'plans in a row without progress after which the goal '
+    parameters.Spec('max_plans_without_progress', 20, 'plans in a row without progress after which the goal '
                     'is unreachable', runtime=True, low=1, high=1000),
     parameters.Spec('cell_size_m', 0.1, 'checkerboard cell [m] (paper: 0.1)', runtime=True, low=0.01, high=1.0),
     parameters.Spec('margin_m', 0.4, 'board margin around the obstacle points [m] (paper: 0.4)', runtime=True,
@@ -339,8 +339,8 @@ class FoqlPlannerNode(Node):
         if not msg.triggered or (self.answered is not None and stamp <= self.answered):
             return  # the latched alert that the current path already answers
         if self.goal is None or stamp < self.goal_stamp:
-            # The monitor raises a fresh alert for the goal it follows once /foql/goal reaches it.
-            self.get_logger().info('obstacle alert raised before the goal in force was accepted: ignored')
+            self.get_logger().info('obstacle alert raised before the goal in force was accepted: ignored',
+                                   throttle_duration_sec=5.0)
             return
         if self.unreachable is not None:
             return

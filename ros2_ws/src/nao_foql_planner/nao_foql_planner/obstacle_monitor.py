@@ -54,7 +54,7 @@ class MonitorConfig:
     sector_half_angle: float = math.radians(90.0)  # points within this angle of the goal direction count
     perception_radius: float = 1.5   # map points within this range go into the alert [m]
     same_obstacle_radius: float = 0.15  # a return this close to a reported cell is a known obstacle [m]
-    path_clearance: float = 0.3      # map points closer than this to the rest of the path invalidate it [m]
+    path_clearance: float = 0.27     # map points closer than this to the rest of the path invalidate it [m]
     path_end_tolerance: float = 0.15  # the path is finished when the robot is this close to its end [m]
     plan_timeout_s: float = 10.0     # an alert unanswered this long is raised again [s]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]

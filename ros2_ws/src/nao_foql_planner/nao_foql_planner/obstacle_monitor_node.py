@@ -3,16 +3,21 @@
 The node owns the local obstacle map (local_map.py). Each scan is paired with
 FastSLAM's pose for it (FastSLAM stamps /slam/pose with the scan's stamp), the
 map is updated from the laser's pose, and the monitor (obstacle_monitor.py)
-decides whether to raise an alert. The map is published latched at
+decides whether to raise an alert. Every scan checked is then announced on
+/foql/monitor/checked (std_msgs/Header with the scan's stamp): the controller
+walks only on poses whose scan the monitor has checked, so a monitor that lags
+(or has died) holds the robot instead of letting it walk unwatched, and the
+simulator's lockstep holds the world to the monitor's pace too. The map is published latched at
 `map_publish_rate_hz` and right before every alert, so the planner plans on
 what the alert saw.
 
-Inputs that can be wrong: scans in a frame other than `laser_frame`, scans
-older than or as old as the last one used (a second publisher, a replay), and
-scans taken before the goal in force was accepted are dropped with a throttled
-warning; two publishers on /scan are named once a second. The monitor follows
-the goal in force on /foql/goal (the planner validated it), resets on a new one
-and holds while the planner says the goal is unreachable.
+Inputs that can be wrong: scans in a frame other than `laser_frame` and scans
+older than or as old as the last one used (a second publisher, a replay) are
+dropped with a throttled warning; two publishers on /scan are named once a
+second. The monitor follows the goal in force on /foql/goal (the planner
+validated it) for the direction "ahead", resets on a new one and holds while
+the planner says the goal is unreachable; the planner and the controller judge
+an alert by its stamp against the goal they pursue.
 """
 import array
 import collections
@@ -24,6 +29,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 import rclpy
 from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
+from std_msgs.msg import Header
 from nao_foql_msgs.msg import GoalStatus, ObstacleAlert
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
@@ -136,6 +142,7 @@ class ObstacleMonitorNode(Node):
         self.path_stamp = None
         self.publisher = self.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
         self.map_publisher = self.create_publisher(OccupancyGrid, '/foql/local_map', LATCHED)
+        self.checked_publisher = self.create_publisher(Header, '/foql/monitor/checked', 10)
         self.create_subscription(LaserScan, '/scan', self.on_scan, qos_profile_sensor_data)
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
         self.create_subscription(Path, '/foql/path', self.on_path, LATCHED)
@@ -222,14 +229,18 @@ class ObstacleMonitorNode(Node):
         self.local_map.update(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min, msg.range_max,
                               config.laser_pose(pose))
         self.update_ms.append((time.perf_counter() - began) * 1e3)
-        if self.goal is None or stamp < self.goal_stamp:
-            return  # nothing to avoid yet, or a scan taken before the goal in force was accepted
+        # The goal only says where "ahead" is (else the heading): the planner and the controller may have a
+        # goal this node has not received yet (as fast as possible, /foql/goal once reached it 0.4 s after
+        # the controller, 0.3 m of walking), so the monitor never waits for it to watch the way.
         alert = self.monitor.update(pose, self.goal, stamp.nanoseconds * 1e-9)
-        if alert is None:
-            return
+        if alert is not None:
+            self.publish_alert(alert, msg.header.stamp, pose)
+        self.checked_publisher.publish(Header(stamp=msg.header.stamp, frame_id='map'))
+
+    def publish_alert(self, alert, stamp, pose):
         self.publish_map()
         out = ObstacleAlert()
-        out.header.stamp = msg.header.stamp
+        out.header.stamp = stamp
         out.header.frame_id = 'map'
         out.d_ro = alert.d_ro
         out.triggered = True

@@ -22,7 +22,7 @@ import numpy as np
 class ProgressRules:
     min_improvement_m: float = 0.1
     timeout_s: float = 40.0
-    max_plans: int = 10
+    max_plans: int = 20
 
     def __post_init__(self):
         for name in ('min_improvement_m', 'timeout_s'):

@@ -9,6 +9,7 @@ fpi_controller:
     max_heading_lag_rad: 0.35  # ... or when the robot's heading lags the desired one by more than this
     pose_timeout: 0.5          # /slam/pose older than this -> zero velocity
     fresh_pose_age_s: 0.15     # a tick with an older pose waits for the next pose (lockstep with localization)
+    require_monitor: true      # walk only on poses whose scan obstacle_monitor has checked (/foql/monitor/checked)
     # G(s) = kp + ki / s^alpha per robot-frame axis; each must lie in (0, 2).
     kp_longitudinal: 0.9
     ki_longitudinal: 0.1

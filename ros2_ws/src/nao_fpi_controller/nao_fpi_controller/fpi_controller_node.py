@@ -16,11 +16,13 @@ The command goes to /cmd_vel_nav, not to the robot: the safety stop
 (nao_safety) republishes it on /cmd_vel or stops the robot.
 
 A command is computed only from a pose at most `fresh_pose_age_s` old (one
-scan period and a little): when FastSLAM lags, the tick waits for its next
-pose instead of steering by an old belief. The simulator runs in lockstep
-with the commands, so this also holds the simulated world to the pace of
-localization: as fast as possible (real-time factor 0), FastSLAM dropped
-scans and its error grew to 0.11 m RMSE without it.
+scan period and a little) whose scan the obstacle monitor has checked
+(/foql/monitor/checked): when FastSLAM or the monitor lags, the tick waits
+for them instead of steering by an old belief or walking unwatched, and a
+monitor silent for `pose_timeout` stops the robot. The simulator runs in
+lockstep with the commands, so this also holds the simulated world to the
+pace of perception: as fast as possible (real-time factor 0), FastSLAM dropped
+scans (0.11 m RMSE) and the monitor's first alert came 0.3 m late without it.
 """
 import math
 import signal
@@ -30,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
+from std_msgs.msg import Header
 from nao_foql_msgs.msg import GoalStatus, ObstacleAlert, TrackingError
 from nav_msgs.msg import Path
 from rclpy.duration import Duration
@@ -76,6 +79,8 @@ def _specs():
                         low=0.001, high=60.0),
         parameters.Spec('fresh_pose_age_s', 0.15, 'a control tick with an older pose waits for the next one '
                         '(up to pose_timeout) [s]', runtime=True, low=0.001, high=60.0),
+        parameters.Spec('require_monitor', True, 'walk only on poses whose scan the obstacle monitor has checked',
+                        runtime=True),
     ]
     for axis in AXES:
         for term in ('kp', 'ki', 'alpha'):
@@ -98,6 +103,7 @@ class Settings:
     tracker: TrackerConfig
     pose_timeout_s: float
     fresh_pose_age_s: float
+    require_monitor: bool
 
     @classmethod
     def from_values(cls, values):
@@ -116,7 +122,7 @@ class Settings:
         if not fresh <= timeout:
             raise ValueError(f'fresh_pose_age_s ({fresh}) must not exceed pose_timeout ({timeout})')
         return cls(cmd_vel_topic=values['cmd_vel_topic'], tracker=tracker, pose_timeout_s=float(timeout),
-                   fresh_pose_age_s=float(fresh))
+                   fresh_pose_age_s=float(fresh), require_monitor=values['require_monitor'])
 
 
 class FpiControllerNode(Node):
@@ -134,7 +140,8 @@ class FpiControllerNode(Node):
         self.holding = None         # reason the robot holds still, or None
         self.unreachable = False    # the planner gave up on the goal in force: stand until a new goal
         self.awaiting_plan = False  # an obstacle alert was raised and its path has not arrived yet
-        self.tick_waiting = False   # a control tick waits for a fresh pose
+        self.tick_waiting = False   # a control tick waits for a fresh pose, or for the monitor to check it
+        self.checked_stamp = None   # the newest scan stamp the obstacle monitor has checked
         self.early = {}             # the newest alert and path not (yet) for the goal in force: they may
                                     # overtake /foql/goal on the way here, so they are looked at again
         self.cmd_publisher = self.create_publisher(Twist, self.settings.cmd_vel_topic, 10)
@@ -144,6 +151,7 @@ class FpiControllerNode(Node):
         self.create_subscription(PoseStamped, '/foql/goal', self.on_goal, LATCHED)
         self.create_subscription(GoalStatus, '/foql/goal_status', self.on_goal_status, LATCHED)
         self.create_subscription(ObstacleAlert, '/foql/alert', self.on_alert, LATCHED)
+        self.create_subscription(Header, '/foql/monitor/checked', self.on_checked, 10)
         self.create_timer(1.0 / self.settings.tracker.rate_hz, self.on_timer)
 
     def apply_settings(self, settings, changed):
@@ -174,6 +182,13 @@ class FpiControllerNode(Node):
         self.pose, self.pose_stamp = values, stamp
         if self.goal is not None and not self.tracker.has_path and self.holding is None:
             self.restart_trajectory()
+        if self.tick_waiting:
+            self.on_timer()
+
+    def on_checked(self, msg):
+        stamp = Time.from_msg(msg.stamp)
+        if self.checked_stamp is None or stamp > self.checked_stamp:
+            self.checked_stamp = stamp
         if self.tick_waiting:
             self.on_timer()
 
@@ -258,14 +273,25 @@ class FpiControllerNode(Node):
             self.get_logger().info('waiting for /slam/pose', throttle_duration_sec=5.0)
             self.cmd_publisher.publish(stop)
             return
-        age = self.get_clock().now() - self.pose_stamp
-        self.tick_waiting = Duration(seconds=self.settings.fresh_pose_age_s) < age <= \
-            Duration(seconds=self.settings.pose_timeout_s)
+        now = self.get_clock().now()
+        timeout = Duration(seconds=self.settings.pose_timeout_s)
+        age = now - self.pose_stamp
+        unchecked = self.settings.require_monitor and (self.checked_stamp is None
+                                                        or self.checked_stamp < self.pose_stamp)
+        silent = unchecked and (self.checked_stamp is None or now - self.checked_stamp > timeout)
+        self.tick_waiting = age <= timeout and not silent and (
+            age > Duration(seconds=self.settings.fresh_pose_age_s) or unchecked)
         if self.tick_waiting:
-            return  # on_pose runs this tick when the next pose comes
-        if age > Duration(seconds=self.settings.pose_timeout_s):
+            return  # the next pose, or the monitor's check of this one, runs this tick
+        if age > timeout:
             self.get_logger().warn(f'/slam/pose is stale ({age.nanoseconds * 1e-9:.2f} s > '
                                    f'{self.settings.pose_timeout_s:.2f} s): zero velocity',
+                                   throttle_duration_sec=2.0)
+            self.cmd_publisher.publish(stop)
+            return
+        if silent:
+            self.get_logger().warn(f'the obstacle monitor has checked no scan for more than '
+                                   f'{self.settings.pose_timeout_s:.2f} s (/foql/monitor/checked): zero velocity',
                                    throttle_duration_sec=2.0)
             self.cmd_publisher.publish(stop)
             return
