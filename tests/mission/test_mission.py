@@ -87,9 +87,10 @@ def assert_recording_holds(path, topics):
         for topic in topics:
             assert counts.get(topic, 0) > 0, f'{topic} missing from the recording: {counts}'
         paths = [c for c in reader.connections if c.topic == '/foql/path']
-        _, _, raw = next(reader.messages(connections=paths))
-        message = reader.deserialize(raw, paths[0].msgtype)
-        assert message.header.frame_id == 'map' and len(message.poses) > 1
+        messages = [reader.deserialize(raw, paths[0].msgtype) for _, _, raw in reader.messages(connections=paths)]
+        assert all(message.header.frame_id == 'map' for message in messages)
+        assert len(messages[0].poses) == 0  # accepting the goal: no avoidance path yet, the straight line
+        assert any(len(message.poses) > 1 for message in messages)
 
 
 @pytest.mark.slow
