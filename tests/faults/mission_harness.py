@@ -44,7 +44,7 @@ def pid_of(run_dir, module):
 class Mission:
     """One bringup run in the test's ROS domain, and what the probe sees of it."""
 
-    def __init__(self, graph, run_dir, *flags, real_time_factor='2', timeout=240):
+    def __init__(self, graph, run_dir, *flags, real_time_factor='0', timeout=240):
         self.graph, self.run_dir = graph, Path(run_dir)
         self.process = graph.start('bringup', [sys.executable, str(BRINGUP), '--domain-id', str(graph.domain_id),
                                                '--real-time-factor', real_time_factor, '--run-dir', str(run_dir),

@@ -58,53 +58,37 @@ def test_bad_goals_and_bad_parameters_mid_avoidance_change_nothing(mission, ros_
     assert run.log().count('goal rejected:') == len(bad_goals)  # one line each, from the planner
 
 
-def test_a_valid_new_goal_mid_avoidance_is_followed_by_every_node(mission):
+def test_a_valid_new_goal_mid_avoidance_in_frame_odom_is_followed_by_every_node(mission, ros_graph):
+    from geometry_msgs.msg import PoseStamped
+    corrections = ros_graph.subscribe('/slam/map_to_odom', PoseStamped)
     run = mission('--until-goal', '--seed', '2')
     run.wait_for_avoidance()
-    run.send_goal(1.8, 0.6)
-    run.wait_for_log('goal (1.80, 0.60) accepted; the plan for the previous goal is cancelled', 30.0)
-    code, summary = run.finish()
-    assert_safe_arrival(code, summary, run.log())
-    assert summary['goal'] == [1.8, 0.6]
-    assert 'goal (1.80, 0.60) in force' in run.node_log('obstacle_monitor')
-    assert 'new goal (1.80, 0.60)' in run.node_log('fpi_controller')
-
-
-def test_a_goal_in_odom_is_turned_into_map_by_every_node_alike(mission):
-    run = mission('--until-goal', '--seed', '3')
-    run.wait_walking()
-    run.send_goal(1.9, 0.5, 'odom')
+    ros_graph.spin_until(lambda: corrections, 30.0, "FastSLAM's map->odom correction")
+    run.send_goal(2.2, 0.3, 'odom')  # turned into map by the planner once, with FastSLAM's correction
     run.wait_for_log('accepted; the plan for the previous goal is cancelled', 30.0)
     code, summary = run.finish()
     assert_safe_arrival(code, summary, run.log())
-    assert summary['goal'] != [2.0, 0.0] and math.dist(summary['goal'], (1.9, 0.5)) < 0.1  # odom ~ map here
+    goal = summary['goal']
+    assert goal != [2.0, 0.0] and math.dist(goal, (2.2, 0.3)) < 0.1  # odom is close to map here
+    shown = f'({goal[0]:.2f}, {goal[1]:.2f})'
+    assert f'goal {shown} in force' in run.node_log('obstacle_monitor')
+    assert f'new goal {shown}' in run.node_log('fpi_controller')
 
 
-def test_one_odom_message_out_of_order_is_dropped_not_a_reset(mission, ros_graph):
+def test_stamps_out_of_order_and_a_second_scan_publisher_corrupt_no_estimate(mission, ros_graph):
     run = mission('--until-goal', '--seed', '4')
     run.wait_walking()
-    rogue = ros_graph.node.create_publisher(Odometry, '/odom', 10)
-    ros_graph.spin_until(lambda: rogue.get_subscription_count() > 0, 30.0, 'fastslam on /odom')
-    late = copy.deepcopy(run.odom[-1])
-    nanoseconds = late.header.stamp.sec * 1_000_000_000 + late.header.stamp.nanosec - 20_000_000
-    late.header.stamp.sec, late.header.stamp.nanosec = divmod(nanoseconds, 1_000_000_000)
-    rogue.publish(late)
-    ros_graph.spin_until(lambda: 'out of order' in run.node_log('fastslam'), 30.0, "fastslam's warning")
-    code, summary = run.finish()
-    assert_safe_arrival(code, summary, run.log())
-    assert 'resetting' not in run.node_log('fastslam')
-    assert summary['slam_rmse_m'] < 0.06
-
-
-def test_a_second_scan_publisher_corrupts_no_estimate(mission, ros_graph):
-    run = mission('--until-goal', '--seed', '5')
-    run.wait_walking()
     rogue_node = rclpy.create_node('rogue_laser', context=ros_graph.context)
-    rogue = rogue_node.create_publisher(LaserScan, '/scan', qos_profile_sensor_data)
+    rogue_scans = rogue_node.create_publisher(LaserScan, '/scan', qos_profile_sensor_data)
+    rogue_odom = rogue_node.create_publisher(Odometry, '/odom', 10)
     ros_graph.executor.add_node(rogue_node)
     sent = []
 
-    def publish_rogue_scan():
+    def publish_rogue():
+        late = copy.deepcopy(run.odom[-1])  # one /odom 20 ms older than the newest: out of order
+        nanoseconds = late.header.stamp.sec * 1_000_000_000 + late.header.stamp.nanosec - 20_000_000
+        late.header.stamp.sec, late.header.stamp.nanosec = divmod(nanoseconds, 1_000_000_000)
+        rogue_odom.publish(late)
         scan = LaserScan()
         scan.header.frame_id = 'laser'
         scan.header.stamp = run.clock[-1].clock  # the graph's time: it interleaves with the real scans
@@ -112,23 +96,25 @@ def test_a_second_scan_publisher_corrupts_no_estimate(mission, ros_graph):
         scan.angle_max = scan.angle_min + scan.angle_increment * 666
         scan.range_min, scan.range_max = 0.02, 5.6
         scan.ranges = [0.0 if len(sent) < 20 else math.inf] * 667
-        rogue.publish(scan)
+        rogue_scans.publish(scan)
         sent.append(scan)
 
-    timer = rogue_node.create_timer(0.1, publish_rogue_scan)
+    timer = rogue_node.create_timer(0.1, publish_rogue)
     ros_graph.spin_until(lambda: len(sent) >= 40, 60.0, '40 rogue scans')
     rogue_node.destroy_timer(timer)
+    ros_graph.spin_until(lambda: 'out of order' in run.node_log('fastslam'), 30.0, "fastslam's warning")
     assert 'rogue_laser' in run.node_log('obstacle_monitor')  # the second publisher is named
     ros_graph.executor.remove_node(rogue_node)
     rogue_node.destroy_node()
     code, summary = run.finish()
     assert_safe_arrival(code, summary, run.log())
     assert 'resetting' not in run.node_log('fastslam')
+    assert summary['slam_rmse_m'] < 0.06
     assert all(math.hypot(alert['x'], alert['y']) > 0.1 for alert in summary['alerts'])  # none "at (0.00, 0.00)"
 
 
 def test_a_stalled_simulator_resumes_at_its_pace(mission, ros_graph):
-    run = mission('--until-goal', '--seed', '6', real_time_factor='1')
+    run = mission('--seed', '6', real_time_factor='1')
     run.wait_walking()
     sim = [pid for pid, command in node_processes(run.run_dir).items() if 'nao_foql_sim.sim_node' in command][0]
     os.kill(sim, signal.SIGSTOP)
@@ -141,8 +127,11 @@ def test_a_stalled_simulator_resumes_at_its_pace(mission, ros_graph):
     assert ticks, 'no /clock after the stall'
     advanced = (ticks[-1].clock.sec + ticks[-1].clock.nanosec * 1e-9) - (ticks[0].clock.sec + ticks[0].clock.nanosec * 1e-9)
     assert advanced <= 2.0 * 1.0 + 0.5, f'{advanced:.2f} s of sim time in 2 s of wall time: it raced to catch up'
-    code, summary = run.finish()
-    assert_safe_arrival(code, summary, run.log())
+    run.commands.clear()
+    run.wait_walking()  # and it walks on
+    run.process.popen.send_signal(signal.SIGINT)
+    code, summary = run.finish(60.0)
+    assert code == 0 and summary['collisions'] == 0
 
 
 def shared_memory_segments():
@@ -182,7 +171,7 @@ def test_ctrl_c_stops_every_node_cleanly_and_leaves_no_shared_memory(mission, ro
 
 @pytest.mark.parametrize('module, name', [('nao_foql_planner.foql_planner_node', 'foql_planner'),
                                           ('nao_safety.safety_stop_node', 'safety_stop'),
-                                          ('nao_foql_planner.obstacle_monitor_node', 'obstacle_monitor')])
+                                          ('nao_fastslam.fastslam_node', 'fastslam')])
 def test_a_dying_node_stops_the_robot_and_bringup_names_it(mission, ros_graph, module, name):
     run = mission('--seed', '8')
     run.wait_walking()

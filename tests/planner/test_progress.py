@@ -3,34 +3,43 @@ import math
 
 import pytest
 
-from nao_foql_planner.progress import ProgressRules, ProgressWatch
+from nao_foql_planner.progress import ProgressRules, ProgressWatch, route_remaining
 
-RULES = ProgressRules(min_improvement_m=0.1, timeout_s=40.0, max_plans=10)
+RULES = ProgressRules(min_improvement_m=0.1, timeout_s=40.0, max_plans=10)  # stated here, not the defaults
+GOAL = (3.0, 0.0)
 
 
-def watch_at(distance, t=0.0):
-    watch = ProgressWatch((distance, 0.0), RULES, t)
-    watch.update((0.0, 0.0), t)
+def watch_at(route, t=0.0):
+    watch = ProgressWatch(GOAL, RULES, t)
+    watch.update((0.0, 0.0), route, t)
     return watch
+
+
+def test_the_route_is_the_path_from_the_robot_then_the_straight_line():
+    path = [(0.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+    assert route_remaining((0.0, 0.5), path, GOAL) == pytest.approx(0.5 + 1.0 + math.hypot(2.0, 1.0))
+    assert route_remaining((0.2, 0.9), path, GOAL) == pytest.approx(0.8 + math.hypot(2.0, 1.0))  # projected
+    assert route_remaining((1.0, 0.0), None, GOAL) == pytest.approx(2.0)
+    assert route_remaining((1.0, 0.0), [(0.5, 0.5)], GOAL) == pytest.approx(2.0)
 
 
 def test_the_timeout_fires_just_after_the_budget_not_at_it():
     watch = watch_at(3.0)
     assert watch.verdict(40.0) is None
     reason = watch.verdict(40.001)
-    assert reason is not None and 'no progress' in reason and '3.00 m' in reason
+    assert reason is not None and 'no progress along the route' in reason and '3.00 m' in reason
 
 
 def test_an_improvement_of_exactly_the_minimum_restarts_the_budget():
     watch = watch_at(3.0)
-    watch.update((0.1, 0.0), 30.0)     # 2.9 m: 0.1 m better
+    watch.update((0.1, 0.0), 2.9, 30.0)
     assert watch.verdict(69.0) is None
     assert watch.verdict(70.001) is not None
 
 
 def test_a_smaller_improvement_does_not_count():
     watch = watch_at(3.0)
-    watch.update((0.0999, 0.0), 30.0)
+    watch.update((0.0999, 0.0), 2.9001, 30.0)
     assert watch.verdict(40.001) is not None
 
 
@@ -41,29 +50,42 @@ def test_time_spent_planning_is_not_walking_time():
     assert watch.verdict(55.001) is not None
 
 
-def test_plans_without_progress_give_up_at_the_limit():
+def test_a_detour_away_from_the_goal_is_progress_along_its_route():
     watch = watch_at(3.0)
-    for _ in range(9):
-        watch.planned(0.0)
-    assert watch.verdict(1.0) is None
     watch.planned(0.0)
-    assert 'plans in a row' in watch.verdict(1.0)
+    watch.new_route(1.0)
+    for k in range(60):                      # walking a 6 m detour that first leads away from the goal
+        watch.update((-0.05 * k, 0.0), 6.0 - 0.1 * k, 1.0 + k)
+    assert watch.verdict(60.0) is None
 
 
-def test_progress_resets_the_plan_count():
+def test_a_new_route_restarts_the_time_budget():
+    watch = watch_at(3.0)
+    watch.new_route(35.0)
+    watch.update((0.0, 0.0), 3.5, 35.0)
+    assert watch.verdict(75.0) is None
+    assert watch.verdict(75.001) is not None
+
+
+def test_plans_without_getting_closer_give_up_at_the_limit():
+    watch = watch_at(3.0)
+    for k in range(9):
+        watch.planned(0.0)
+        watch.new_route(float(k))
+        watch.update((0.0, 0.05), 3.0, float(k))  # 0.0004 m closer: not progress
+    assert watch.verdict(10.0) is None
+    watch.planned(0.0)
+    assert '10 plans in a row' in watch.verdict(10.0)
+
+
+def test_getting_closer_resets_the_plan_count():
     watch = watch_at(3.0)
     for _ in range(9):
         watch.planned(0.0)
-    watch.update((0.5, 0.0), 2.0)
+    watch.update((0.1, 0.0), 2.9, 2.0)           # exactly 0.1 m closer
     watch.planned(0.0)
     assert watch.verdict(2.0) is None
-
-
-def test_moving_away_is_not_progress():
-    watch = watch_at(3.0)
-    watch.update((-1.0, 0.0), 10.0)
-    assert watch.verdict(40.001) is not None
-    assert watch.best == pytest.approx(3.0)
+    assert watch.best_distance == pytest.approx(2.9)
 
 
 @pytest.mark.parametrize('field, value', [('min_improvement_m', 0.0), ('timeout_s', math.nan), ('max_plans', 0),

@@ -13,11 +13,11 @@ foql_planner:
     max_goal_distance_m: 20.0
     goal_duplicate_tolerance_m: 0.01  # a goal this close to the one in force changes nothing
     # Honest ends (nao_foql_planner/progress.py): the goal is unreachable when it lies in the danger
-    # area this long, or the robot makes no progress toward it.
+    # area this long, or the robot makes no progress.
     goal_blocked_timeout_s: 3.0
-    progress_timeout_s: 40.0          # walking time (planning excluded) without progress [s]
+    progress_timeout_s: 40.0          # walking time (planning excluded) without progress along the route [s]
     progress_min_improvement_m: 0.1
-    max_plans_without_progress: 20
+    max_plans_without_progress: 20    # plans in a row while the straight-line distance to the goal never drops
     # Checkerboard model and learners (defaults from the paper).
     cell_size_m: 0.1
     margin_m: 0.4

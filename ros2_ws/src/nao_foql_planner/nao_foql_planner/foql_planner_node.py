@@ -41,7 +41,7 @@ from nao_foql_planner.config import COLLISION_OPTIONS, FIS_DANGER_READINGS, OFF_
 from nao_foql_planner.goals import GoalRejected, GoalRules, check_goal, goal_in_map, same_goal
 from nao_foql_planner.learner import ALGORITHMS
 from nao_foql_planner.planning import plan
-from nao_foql_planner.progress import ProgressRules, ProgressWatch
+from nao_foql_planner.progress import ProgressRules, ProgressWatch, route_remaining
 from nao_foql_planner.ros_main import run_node
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -95,12 +95,12 @@ SPECS = [
                     'goal arriving again [m]', runtime=True, low=0.0001, high=1.0),
     parameters.Spec('goal_blocked_timeout_s', 3.0, 'the goal lying in the danger area this long ends the '
                     'mission as unreachable [s]', runtime=True, low=0.0, high=600.0),
-    parameters.Spec('progress_timeout_s', 40.0, 'walking time without progress toward the goal after which '
-                    'it is unreachable [s]', runtime=True, low=1.0, high=3600.0),
+    parameters.Spec('progress_timeout_s', 40.0, 'walking time without progress along the route after which '
+                    'the goal is unreachable [s]', runtime=True, low=1.0, high=3600.0),
     parameters.Spec('progress_min_improvement_m', 0.1, 'a drop of the distance to the goal by this much is '
                     'progress [m]', runtime=True, low=0.001, high=10.0),
-    parameters.Spec('max_plans_without_progress', 20, 'plans in a row without progress after which the goal '
-                    'is unreachable', runtime=True, low=1, high=1000),
+    parameters.Spec('max_plans_without_progress', 20, 'plans in a row without getting closer to the goal after '
+                    'which it is unreachable', runtime=True, low=1, high=1000),
     parameters.Spec('cell_size_m', 0.1, 'checkerboard cell [m] (paper: 0.1)', runtime=True, low=0.01, high=1.0),
     parameters.Spec('margin_m', 0.4, 'board margin around the obstacle points [m] (paper: 0.4)', runtime=True,
                     low=0.0, high=5.0),
@@ -164,6 +164,7 @@ class FoqlPlannerNode(Node):
         self.goal_stamp = None      # its identity: when it was accepted
         self.unreachable = None     # why the goal in force was given up, or None
         self.progress = None
+        self.route = None           # the avoidance path being followed for the goal in force, or None
         self.blocked_since = None   # when the goal was first seen in the danger area (node clock, s)
         self.map_points = np.empty((0, 2))
         self.landmarks = np.empty((0, 2))
@@ -206,7 +207,7 @@ class FoqlPlannerNode(Node):
             return
         self.pose = values
         if self.progress is not None:
-            self.progress.update(values[:2], self.now_s())
+            self.progress.update(values[:2], route_remaining(values[:2], self.route, self.goal), self.now_s())
 
     def on_map_to_odom(self, msg):
         pose = msg.pose
@@ -253,10 +254,10 @@ class FoqlPlannerNode(Node):
             stamp = self.goal_stamp + rclpy.duration.Duration(nanoseconds=1)  # identities strictly increase
         cancelled = self.goal is not None and self.unreachable is None
         self.goal, self.goal_stamp, self.unreachable = np.asarray(goal, dtype=float), stamp, None
-        self.blocked_since = None
+        self.blocked_since, self.route = None, None
         self.progress = ProgressWatch(self.goal, self.settings.progress, self.now_s())
         if self.pose is not None:
-            self.progress.update(self.pose[:2], self.now_s())
+            self.progress.update(self.pose[:2], route_remaining(self.pose[:2], None, self.goal), self.now_s())
         accepted = self.goal_message()
         self.goal_publisher.publish(accepted)
         self.path_publisher.publish(path_message(np.empty((0, 2)), stamp.to_msg()))
@@ -373,6 +374,8 @@ class FoqlPlannerNode(Node):
             self.stats_publisher.publish(stats)
             if result.success:
                 self.path_publisher.publish(path_message(result.path_xy, alert.header.stamp))
+                self.route = result.path_xy
+                self.progress.new_route(self.now_s())
                 self.get_logger().info(
                     f'{result.algorithm}: {result.path_steps}-step path to ({result.target_xy[0]:.2f}, '
                     f'{result.target_xy[1]:.2f}) after {result.episodes_run} episodes '

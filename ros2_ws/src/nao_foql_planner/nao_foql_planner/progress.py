@@ -1,16 +1,22 @@
-"""When to give up on a goal: no progress toward it for a stated time, or over a stated number of plans.
+"""When to give up on a goal: no progress along the route for a stated time, or over a stated number of plans.
 
-The robot makes progress when its distance to the goal drops `min_improvement_m`
-below the best distance so far. The budget counts simulated (or robot) time
-while the robot could walk: time spent inside the planner is excluded, so a
-slow plan on a loaded machine (or a simulator running many times faster than
-real time) does not use the budget up. A goal is given up when
-- `timeout_s` of such time passes without progress, or
-- `max_plans` plans in a row are made without progress between them
-(avoidance of one obstacle leading back to the same place).
-The defaults were chosen against the shipped scenarios (README, "Honest ends"):
-the longest stretch without progress on a solvable one is a detour along a wall
-toward a gap off the course.
+Two measures, because a detour is progress that takes the robot away from the goal:
+- along the route: the route is the avoidance path being followed and then the
+  straight line from its end to the goal (or the straight line alone). The
+  robot makes progress when the route's remaining length drops
+  `min_improvement_m` below its best so far; a new plan starts a new route.
+  The goal is given up when `timeout_s` of walking time passes without such
+  progress (a robot held by the safety stop, or one that cannot follow its
+  path). Walking time excludes the time spent inside the planner, so a slow
+  plan on a loaded machine (or a simulator running many times faster than real
+  time) does not use the budget up.
+- toward the goal: `max_plans` plans in a row while the straight-line distance
+  to the goal never drops `min_improvement_m` below its best (plans that lead
+  round and round an enclosure). A detour (the narrow passage's way round a
+  box, a wall's gap off the course) needs a few plans before it brings the
+  robot closer; measuring the straight-line distance over time instead gave up
+  on such a detour after 40 s.
+The defaults were chosen against the shipped scenarios (README, "Honest ends").
 """
 import math
 from dataclasses import dataclass
@@ -34,22 +40,47 @@ class ProgressRules:
             raise ValueError(f'max_plans must be an integer >= 1, got {self.max_plans!r}')
 
 
+def route_remaining(robot_xy, path_xy, goal_xy) -> float:
+    """Length of the route still to walk: the path from the robot's projection on it, then straight to the goal.
+
+    Without a path (None or fewer than two points) it is the straight-line distance to the goal.
+    """
+    robot, goal = np.asarray(robot_xy, dtype=float), np.asarray(goal_xy, dtype=float)
+    if path_xy is None or len(path_xy) < 2:
+        return float(np.hypot(*(goal - robot)))
+    path = np.asarray(path_xy, dtype=float)
+    starts, ends = path[:-1], path[1:]
+    segments = ends - starts
+    lengths = np.hypot(*segments.T)
+    along = np.clip(np.einsum('ij,ij->i', robot - starts, segments) / np.maximum(lengths ** 2, 1e-18), 0.0, 1.0)
+    nearest = int(np.argmin(np.hypot(*(starts + along[:, None] * segments - robot).T)))
+    rest = (1.0 - along[nearest]) * lengths[nearest] + lengths[nearest + 1:].sum()
+    return float(rest + np.hypot(*(goal - path[-1])))
+
+
 class ProgressWatch:
-    """Progress toward one goal; feed it poses and plans, ask verdict()."""
+    """Progress toward one goal; feed it poses, routes and plans, ask verdict()."""
 
     def __init__(self, goal_xy, rules: ProgressRules, t: float):
         self.goal = np.asarray(goal_xy, dtype=float)
         self.rules = rules
-        self.best = math.inf
-        self._since = t            # when the best distance was last improved
-        self._excluded = 0.0       # time spent planning since then
-        self._plans = 0            # plans made since then
+        self.best_route = math.inf       # shortest remaining route seen since the route began
+        self.best_distance = math.inf    # closest straight-line approach to the goal
+        self._since = t                  # when the route last got shorter by min_improvement_m (or began)
+        self._excluded = 0.0             # time spent planning since then
+        self._plans = 0                  # plans since the closest approach last improved
 
-    def update(self, robot_xy, t: float) -> None:
+    def update(self, robot_xy, route_m: float, t: float) -> None:
+        """The robot at robot_xy, route_m of its route still to walk, at time t."""
+        if route_m <= self.best_route - self.rules.min_improvement_m or self.best_route == math.inf:
+            self.best_route, self._since, self._excluded = route_m, t, 0.0
         distance = float(np.hypot(*(np.asarray(robot_xy, dtype=float) - self.goal)))
-        if distance <= self.best - self.rules.min_improvement_m or self.best == math.inf:
-            self.best = distance
-            self._since, self._excluded, self._plans = t, 0.0, 0
+        if distance <= self.best_distance - self.rules.min_improvement_m or self.best_distance == math.inf:
+            self.best_distance, self._plans = distance, 0
+
+    def new_route(self, t: float) -> None:
+        """A plan gave a new route: its progress is measured from here."""
+        self.best_route, self._since, self._excluded = math.inf, t, 0.0
 
     def planned(self, duration: float) -> None:
         """A plan was made, taking `duration` of the clock that update() and verdict() use."""
@@ -60,10 +91,9 @@ class ProgressWatch:
         """Why the goal is given up, or None while there is hope."""
         walking = t - self._since - self._excluded
         if walking > self.rules.timeout_s:
-            return (f'no progress toward the goal for {walking:.0f} s (closest approach {self.best:.2f} m, not '
-                    f'improved by {self.rules.min_improvement_m:g} m within progress_timeout_s = '
-                    f'{self.rules.timeout_s:g} s)')
+            return (f'no progress along the route for {walking:.0f} s of walking (its remaining length stayed at '
+                    f'{self.best_route:.2f} m or more, progress_timeout_s = {self.rules.timeout_s:g} s)')
         if self._plans >= self.rules.max_plans:
-            return (f'{self._plans} plans in a row without progress toward the goal (closest approach '
-                    f'{self.best:.2f} m; max_plans_without_progress = {self.rules.max_plans})')
+            return (f'{self._plans} plans in a row without getting closer to the goal (closest approach '
+                    f'{self.best_distance:.2f} m; max_plans_without_progress = {self.rules.max_plans})')
         return None
