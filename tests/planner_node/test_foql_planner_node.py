@@ -222,7 +222,7 @@ def test_no_progress_ends_the_mission_as_unreachable(ros_graph):
     timer = ros_graph.node.create_timer(0.1, lambda: planner.send_pose(0.0, 0.0))  # a robot that never moves
     ros_graph.spin_until(lambda: planner.statuses[-1].status == GoalStatus.UNREACHABLE, 20.0, 'UNREACHABLE')
     ros_graph.node.destroy_timer(timer)
-    assert 'no progress toward the goal' in planner.statuses[-1].reason
+    assert 'no progress along the route' in planner.statuses[-1].reason
 
 
 def test_runtime_parameters_are_validated_and_applied(planner, ros_graph):
