@@ -31,6 +31,7 @@ from nao_foql_sim.simulation import SimConfig, Simulation
 
 MODULE = 'nao_fastslam.fastslam_node'
 WALK = [((0.1, 0.0, 0.0), 3.0), ((0.0, 0.06, 0.0), 5.0), ((0.1, 0.0, 0.0), 9.0)]
+TURN = [((0.0, 0.0, 0.0), 0.5), ((0.0, 0.0, 0.5), 3.0)]  # from standing, in place at NAO's top rate: 0.05 rad a scan
 
 
 def stamp_of(seconds):
@@ -74,13 +75,12 @@ def variant(scan, t=None, value=None, frame=None):
     return msg
 
 
-@pytest.fixture(scope='module')
-def recording():
-    """(odom, scan, true pose, believed pose) per scan of a seeded drifting walk in the paper scenario."""
+def record(walk, motion_noise_q):
+    """(odom, scan, true pose, believed pose) per scan of a seeded walk in the paper scenario."""
     scenario = load_scenario('paper_two_obstacles')
     frames = []
-    with Simulation(scenario, SimConfig(seed=5, motion_noise_q=0.02)) as sim:
-        for command, duration in WALK:
+    with Simulation(scenario, SimConfig(seed=5, motion_noise_q=motion_noise_q)) as sim:
+        for command, duration in walk:
             end = sim.sim_time + duration
             while sim.sim_time < end - 1e-9:
                 sim.set_command(*command)
@@ -91,6 +91,18 @@ def recording():
                                    scan_message(ranges, sim.sim_time, sim.config.laser),
                                    np.array([truth.x, truth.y, truth.yaw]), np.array(sim.odometry()[:3])))
     return frames
+
+
+@pytest.fixture(scope='module')
+def recording():
+    """A drifting walk past the paper scenario's obstacles."""
+    return record(WALK, 0.02)
+
+
+@pytest.fixture(scope='module')
+def turning():
+    """A turn in place without motion noise: the odometry is the truth."""
+    return record(TURN, 0.0)
 
 
 class Feed:
@@ -207,17 +219,47 @@ def test_two_more_scan_publishers_with_interleaved_stamps_corrupt_nothing(ros_gr
         rogues[name] = rogue.create_publisher(LaserScan, '/scan', qos_profile_sensor_data)
     ros_graph.spin_until(lambda: all(p.get_subscription_count() > 0 for p in rogues.values()), 30.0,
                          'fastslam subscribing to the rogue scans')
-    errors = []
+    errors, resend = [], None
     for frame in recording[:100]:
-        errors.append(feed.frame(frame))
+        errors.append(feed.frame(frame))  # its /odom also releases the +inf scan sent after the previous one
+        if resend is not None:
+            ros_graph.node.destroy_timer(resend)
         t = seconds_of(frame[1].header.stamp)
         rogues['rogue_zero'].publish(variant(frame[1], t=t - 0.05, value=0.0))  # older than the real one: dropped
-        feed.scan(variant(frame[1], t=t + 0.03, value=math.inf), rogues['rogue_inf'])  # used: no landmark in it
+        inf = variant(frame[1], t=t + 0.03, value=math.inf)  # used once the next /odom comes: no landmark in it
+        resend = ros_graph.node.create_timer(0.5, lambda inf=inf: rogues['rogue_inf'].publish(inf))
+        rogues['rogue_inf'].publish(inf)
     feed.wait_for_log('out of order, dropped')
     feed.wait_for_log('more than one publisher: /scan from /rogue_inf, /rogue_zero, /test_probe')
-    print(f'fastslam node, two rogue /scan publishers: pose RMSE {rmse(errors):.3f} m, max {max(errors):.3f} m')
+    inf_stamps = {(p.header.stamp.sec, p.header.stamp.nanosec) for p in feed.poses} & {
+        (stamp_of(seconds_of(frame[1].header.stamp) + 0.03).sec, stamp_of(seconds_of(frame[1].header.stamp) + 0.03).nanosec)
+        for frame in recording[:99]}
+    print(f'fastslam node, two rogue /scan publishers: pose RMSE {rmse(errors):.3f} m, max {max(errors):.3f} m, '
+          f'{len(inf_stamps)} of 99 +inf scans used')
     assert rmse(errors) < 0.05 and max(errors) < 0.1
+    assert len(inf_stamps) >= 95, 'the +inf scans are used (best effort: a lost one may arrive too late)'
     assert 'resetting' not in feed.log()
+
+
+def test_a_scan_that_arrives_before_its_odometry_waits_for_it(ros_graph, turning):
+    """Turning at 0.5 rad/s, the scan placed at the /odom before it (0.1 s older) would be 0.05 rad off."""
+    feed = Feed(ros_graph)
+    for frame in turning[:25]:
+        feed.frame(frame)
+    odom_msg, scan_msg, truth, _believed = turning[25]
+    resend = ros_graph.node.create_timer(0.2, lambda: feed.scans.publish(scan_msg))
+    feed.scans.publish(scan_msg)
+    feed.wait_for_log('/scan stamped 2.600000000 s, not after the last one used (2.600000000 s): a duplicate, '
+                      'dropped', 'the node holding the scan')
+    ros_graph.node.destroy_timer(resend)
+    assert all(p.header.stamp != scan_msg.header.stamp for p in feed.poses), 'no pose before its odometry'
+    feed.odom.publish(odom_msg)
+    ros_graph.spin_until(lambda: any(p.header.stamp == scan_msg.header.stamp for p in feed.poses), 20.0,
+                         'the pose once the odometry came')
+    pose = next(p for p in feed.poses if p.header.stamp == scan_msg.header.stamp).pose.pose
+    yaw = 2.0 * math.atan2(pose.orientation.z, pose.orientation.w)
+    print(f'fastslam node, scan before its odometry: heading error {math.remainder(yaw - truth[2], math.tau):+.4f} rad')
+    assert abs(math.remainder(yaw - truth[2], math.tau)) < 0.01
 
 
 def test_a_clock_jump_back_resets_once_and_the_earlier_stamps_are_used(ros_graph, recording):

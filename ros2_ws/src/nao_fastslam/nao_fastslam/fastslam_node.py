@@ -4,11 +4,11 @@ Odometry is integrated lazily: each scan first predicts with the odometry
 increment since the previous scan (Eq. 1; the filter scales the noise by the
 travel, so one prediction per scan equals many small ones), then corrects with
 the pole-like landmarks extracted from the scan. The odometry pose used is the
-one stamped at (or just before) the scan, from a short history, so a node that
-falls behind the scans (a loaded machine, a fast simulation) still pairs each
-scan with where the robot was when it was taken. The map frame's origin is the
-pose at start. An odometry stream that stops is reported and the scan is used
-without predicting.
+one at the scan's stamp (odometry.py): a scan that arrives before the /odom of
+its instant waits for it, so a node that falls behind (a loaded machine, a fast
+simulation) still places each scan where the robot was when it was taken. The
+map frame's origin is the pose at start. An odometry stream that stops is
+reported and the scan is used without predicting.
 
 Every input may be wrong: a message in another frame, or stamped at or before
 the last one used on its topic (a duplicate, a late one, a second publisher),
@@ -16,7 +16,6 @@ is dropped with a throttled warning (stamps.py); once a second the node warns
 if a topic has more than one publisher. Only the node's clock jumping back by
 more than reset_on_clock_jump_s (a simulator reset) resets the filter.
 """
-import collections
 import math
 import signal
 import sys
@@ -41,11 +40,13 @@ from nao_fastslam import parameters
 from nao_fastslam.fastslam import FastSlam, FastSlamConfig
 from nao_fastslam.geometry import (covariance_ellipse, map_to_odom, pose_covariance_6x6, quaternion_from_yaw,
                                    yaw_from_quaternion)
+from nao_fastslam.odometry import OdometryPairing
 from nao_fastslam.scan_landmarks import ScanLandmarkConfig, extract_landmarks
 from nao_fastslam.stamps import StampOrder
 
 ELLIPSE_SIGMA = 3.0
 ODOM_HISTORY = 200  # /odom messages kept: 4 s at the simulator's 50 Hz
+ODOM_QUEUE_DEPTH = 50  # 1 s at 50 Hz: a node that falls behind loses no /odom before its scans are paired
 INPUT_TOPICS = ('/scan', '/odom')
 PUBLISHER_CHECK_PERIOD_S = 1.0
 SPIN_PERIOD_S = 0.1  # the longest a stop signal waits to be noticed [s, wall]
@@ -156,7 +157,7 @@ class FastSlamNode(Node):
         self.stamps = StampOrder(self.settings.reset_on_clock_jump.nanoseconds)
         self.jump_handle = self.watch_clock(self.settings.reset_on_clock_jump)
         parameters.watch(self, SPECS, Settings.from_values, self.apply_settings)
-        self.odom_history = collections.deque(maxlen=ODOM_HISTORY)  # (stamp, pose) of recent /odom
+        self.pairing = OdometryPairing(ODOM_HISTORY, self.settings.odom_timeout.nanoseconds)
         self.odom_pose = None        # the /odom pose paired with the latest scan (x, y, yaw)
         self.predicted_odom = None   # the /odom pose the filter has been predicted up to
         self.crowded_topics = {}     # input topic -> its publishing nodes, when more than one
@@ -165,7 +166,7 @@ class FastSlamNode(Node):
         self.marker_publisher = self.create_publisher(MarkerArray, '/slam/landmark_markers', 10)
         self.particle_publisher = self.create_publisher(PoseArray, '/slam/particles', 10)
         self.correction_publisher = self.create_publisher(PoseStamped, '/slam/map_to_odom', 10)
-        self.create_subscription(Odometry, '/odom', self.on_odom, 10)
+        self.create_subscription(Odometry, '/odom', self.on_odom, ODOM_QUEUE_DEPTH)
         self.create_subscription(LaserScan, '/scan', self.on_scan, qos_profile_sensor_data)
         # Wall time: the check must go on when /clock stops (a second simulator is exactly when it matters).
         self.create_timer(PUBLISHER_CHECK_PERIOD_S, self.check_publishers,
@@ -185,6 +186,7 @@ class FastSlamNode(Node):
             self.jump_handle.unregister()
             self.jump_handle = self.watch_clock(settings.reset_on_clock_jump)
             self.stamps.max_lead_ns = settings.reset_on_clock_jump.nanoseconds
+        self.pairing.timeout_ns = settings.odom_timeout.nanoseconds
         self.settings = settings
         self.get_logger().info(f'parameters changed ({", ".join(changed)}): in force from the next message')
 
@@ -194,7 +196,7 @@ class FastSlamNode(Node):
         self.filter.reset()
         self.predicted_odom = None
         self.odom_pose = None
-        self.odom_history.clear()
+        self.pairing.clear()
         self.stamps.restart()
 
     def admit(self, topic, header):
@@ -233,14 +235,8 @@ class FastSlamNode(Node):
         if dropped:
             self.get_logger().warn(dropped, throttle_duration_sec=WARN_PERIOD_S)
             return
-        self.odom_history.append((Time.from_msg(msg.header.stamp), odom_pose))
-
-    def odom_at(self, stamp):
-        """(stamp, pose) of the latest /odom not after stamp (else the oldest kept), or None."""
-        if not self.odom_history:
-            return None
-        earlier = [entry for entry in self.odom_history if entry[0] <= stamp]
-        return earlier[-1] if earlier else self.odom_history[0]
+        for paired in self.pairing.odometry(Time.from_msg(msg.header.stamp).nanoseconds, odom_pose):
+            self.use_scan(paired)
 
     def on_scan(self, msg):
         if msg.header.frame_id != self.settings.laser_frame:
@@ -257,22 +253,25 @@ class FastSlamNode(Node):
         if dropped:
             self.get_logger().warn(dropped, throttle_duration_sec=WARN_PERIOD_S)
             return
-        stamp = Time.from_msg(msg.header.stamp)
-        paired = self.odom_at(stamp)
-        if paired is None:
+        for paired in self.pairing.scan(Time.from_msg(msg.header.stamp).nanoseconds, observations):
+            self.use_scan(paired)
+
+    def use_scan(self, paired):
+        """Predict to the odometry at the scan's stamp (unless there is none or it is stale), correct, publish."""
+        if paired.odom_pose is None:
             self.get_logger().warn('no /odom yet: scan used without prediction', throttle_duration_sec=WARN_PERIOD_S)
-        elif stamp - paired[0] > self.settings.odom_timeout:
+        elif paired.stamp_ns - paired.odom_stamp_ns > self.settings.odom_timeout.nanoseconds:
             self.get_logger().warn(
-                f'/odom is stale ({(stamp - paired[0]).nanoseconds * 1e-9:.2f} s older than the scan): '
+                f'/odom is stale ({(paired.stamp_ns - paired.odom_stamp_ns) * 1e-9:.2f} s older than the scan): '
                 f'no prediction', throttle_duration_sec=WARN_PERIOD_S)
         else:
-            self.odom_pose = paired[1]
+            self.odom_pose = paired.odom_pose
             if self.predicted_odom is not None:
                 self.filter.predict_from_odom(self.predicted_odom, self.odom_pose)
             self.predicted_odom = self.odom_pose
-        if not self.filter.update(*observations):
+        if not self.filter.update(*paired.scan):
             self.get_logger().warn('non-finite landmark observations skipped', throttle_duration_sec=WARN_PERIOD_S)
-        self.publish(msg.header.stamp)
+        self.publish(Time(nanoseconds=paired.stamp_ns).to_msg())
 
     def publish(self, stamp):
         mean, covariance = self.filter.estimate()
