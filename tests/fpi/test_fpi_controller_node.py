@@ -251,28 +251,34 @@ def test_a_tick_without_a_fresh_pose_waits_for_the_next_pose(ros_graph):
         controller.poses.publish(msg)
         controller.checks.publish(Header(stamp=at(t), frame_id='map'))
 
-    def quiet_for(seconds):
-        """No command for `seconds` of wall time (the absence of a message needs a wait)."""
-        count, until = len(controller.commands), time.monotonic() + seconds
-        ros_graph.spin_until(lambda: len(controller.commands) > count or time.monotonic() > until, seconds + 1,
-                             'quiet')
-        return len(controller.commands) == count
+    def stamp_s(msg):
+        return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+    def answered(t, timeout):
+        """Whether a control step of time t (its /fpi/error is stamped t) comes within timeout (wall)."""
+        try:
+            ros_graph.spin_until(lambda: any(abs(stamp_s(e) - t) < 1e-6 for e in controller.errors), timeout,
+                                 f'the step of t = {t:.2f}')
+            return True
+        except TimeoutError:
+            return False
 
     goal = controller.send_goal(2.0, 0.0)
     goal.header.stamp = at(10.0)
     controller.goals.publish(goal)
     t = 10.0
-    while not controller.commands or not forward(controller.commands[-1]):  # 10 Hz, a fresh pose each tick
-        t += 0.1
+    while True:  # 10 Hz with a fresh pose each tick, until steps are computed (the goal has arrived)
+        t = round(t + 0.1, 6)
         pose(t - 0.1)
         clock.publish(Clock(clock=at(t)))
-        quiet_for(0.3)
+        if answered(t, 2.0):
+            break
         assert t < 20.0, controller.log()
-    clock.publish(Clock(clock=at(t + 0.25)))   # the ticks of t + 0.1 and t + 0.2 have a pose 0.2-0.3 s old
-    assert quiet_for(1.0), 'a tick steered by a pose older than fresh_pose_age_s'
+    clock.publish(Clock(clock=at(t + 0.25)))   # the tick now has only the pose of t - 0.1: 0.35 s old
+    steps = len(controller.errors)
+    assert not answered(t + 0.25, 1.0) and len(controller.errors) == steps, 'a step from a pose too old'
     pose(t + 0.25)
-    ros_graph.spin_until(lambda: controller.commands and forward(controller.commands[-1]), 10.0,
-                         'the waiting tick answered by the pose')
+    assert answered(t + 0.25, 10.0), 'the waiting tick was not answered by the next pose'
 
 
 def test_a_silent_obstacle_monitor_holds_the_robot(controller, ros_graph):
