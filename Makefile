@@ -11,7 +11,7 @@ PY_PACKAGES := nao_foql_sim nao_fastslam nao_foql_planner nao_fpi_controller nao
 PY_PACKAGE_FILES := $(foreach p,$(PY_PACKAGES),ros2_ws/src/$(p)/setup.py ros2_ws/src/$(p)/setup.cfg ros2_ws/src/$(p)/package.xml)
 MSGS_FILES := $(MSGS)/CMakeLists.txt $(MSGS)/package.xml $(wildcard $(MSGS)/msg/*.msg $(MSGS)/srv/*.srv)
 
-.PHONY: setup run test test-fast bench clean
+.PHONY: setup run test test-missions test-fast bench clean
 
 setup: $(VENV)/.stamp-packages
 
@@ -82,7 +82,10 @@ run: setup
 	$(VPY) scripts/bringup.py --scenario paper_two_obstacles --until-goal --timeout 300
 
 test: setup
-	$(VPY) -m pytest tests
+	$(VPY) -m pytest tests -m "not missions"
+
+test-missions: setup
+	$(VPY) -m pytest tests -m missions
 
 test-fast: setup
 	$(VPY) -m pytest tests -m "not slow"

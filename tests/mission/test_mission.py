@@ -37,7 +37,8 @@ def assert_safe_arrival(summary):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('algorithm', ['traditional', 'optimized', 'foql'])
+@pytest.mark.parametrize('algorithm', [pytest.param('traditional', marks=pytest.mark.missions),
+                                       pytest.param('optimized', marks=pytest.mark.missions), 'foql'])
 def test_paper_scenario_reaches_the_goal_with_each_learner(ros_graph, tmp_path, algorithm):
     record = tmp_path / 'run.mcap'
     flags = ['--until-goal', '--algorithm', algorithm, '--seed', '1']
@@ -75,8 +76,8 @@ def assert_recording_holds(path, topics):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('scenario', ['narrow_passage', 'cluttered_room', 'long_course', 'facing_away', 'wall_gap',
-                                      'low_obstacles'])
+@pytest.mark.parametrize('scenario', ['long_course'] + [pytest.param(name, marks=pytest.mark.missions) for name in (
+    'narrow_passage', 'cluttered_room', 'facing_away', 'wall_gap', 'low_obstacles')])
 def test_other_scenarios_reach_their_goals(ros_graph, tmp_path, scenario):
     bringup = start_bringup(ros_graph, tmp_path, '--until-goal', '--scenario', scenario, '--seed', '2')
     assert ros_graph.wait_for_exit(bringup, 300.0) == 0, bringup.log_tail(40)
