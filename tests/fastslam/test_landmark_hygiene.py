@@ -11,7 +11,7 @@ import pytest
 from nao_foql_sim.scenario import Obstacle, Pole, Pose2D, Scenario
 from nao_fastslam.fastslam import FastSlam, FastSlamConfig
 from nao_fastslam.models import expected_observations, landmark_from_observation
-from nao_fastslam.scan_landmarks import ScanCoverage, extract_landmarks
+from nao_fastslam.scan_landmarks import ScanCoverage, ScanLandmarkConfig, extract_landmarks
 
 INCREMENT = math.radians(0.36)
 BEAMS = 667
@@ -78,7 +78,7 @@ def test_walls_corners_and_enclosures_give_no_landmark(name, scenario, distances
 
 @pytest.mark.parametrize('obstacle, pole, tolerance', [
     (Obstacle(shape='cylinder', x=0.0, y=0.0, height=0.8, landmark=True, radius=0.05), (), 0.03),
-    (box(0.0, 0.0, 0.10, 0.18, yaw=0.3), (), 0.07),  # a box is not a circle: its centre is off by 3-4 cm
+    (box(0.0, 0.0, 0.10, 0.18, yaw=0.3), (), 0.07),  # seen face-on, a box's depth is unknown: up to 6 cm off
     (None, (Pole(0.0, 0.0, 0.04),), 0.04),
 ])
 def test_the_paper_objects_are_landmarks_from_every_side(obstacle, pole, tolerance):
@@ -93,6 +93,63 @@ def test_the_paper_objects_are_landmarks_from_every_side(obstacle, pole, toleran
             assert len(observations) == 1, f'seen from {np.round(pose, 2)}'
             centre, _ = landmark_from_observation(pose, observations[0])
             assert np.hypot(*centre) < tolerance
+
+
+# The boxes of the paper scenario and of long_course: (size, yaw).
+BOXES = [((0.10, 0.18), 0.0), ((0.14, 0.16), 0.2), ((0.12, 0.18), -0.3)]
+
+
+def off_every_face_normal(pose, yaw):
+    """Angle between the line of sight from pose to the origin and the nearest normal of a box turned by yaw."""
+    return abs(math.remainder(math.atan2(pose[1], pose[0]) - yaw, 0.5 * math.pi))
+
+
+@pytest.mark.parametrize('size, yaw', BOXES)
+def test_a_box_seen_across_a_corner_is_observed_at_its_centre(size, yaw):
+    """Two faces in view: the midpoint of their far ends. Taken as a circle, 2.1-2.9 cm off (median), 3.5-5.2 (p95)."""
+    scenario = room(box(0.0, 0.0, *size, yaw=yaw))
+    rng = np.random.default_rng(2)
+    errors = []
+    for pose in views_around(scenario, (0.4, 0.8, 1.5), headings_off=(-0.6, 0.0, 0.6), count=72):
+        if off_every_face_normal(pose, yaw) >= math.radians(20.0):
+            observations = extract(scan(scenario, pose, rng)).observations
+            assert len(observations) == 1
+            errors.append(np.hypot(*landmark_from_observation(pose, observations[0])[0]))
+    assert len(errors) >= 350
+    assert np.median(errors) < 0.01 and np.percentile(errors, 95) < 0.0225  # the far ends unprojected: 0.0245
+
+
+@pytest.mark.parametrize('radius', [0.04, 0.05, 0.07, 0.1])
+def test_a_round_landmark_is_seldom_taken_for_a_box_corner(radius):
+    """With 1 cm range noise a few views of a small cylinder fit two lines well: 1.5-5 cm off, not within 1.5 cm.
+
+    Measured: 4.6 / 4.6 / 3.2 / 1.5 % of the views (the circle rule alone: 4.2 / 2.4 / 1.2 / 1.4 %; without the
+    faces' least length, 5.6 % for the 0.04 m pole).
+    """
+    scenario = room(Obstacle(shape='cylinder', x=0.0, y=0.0, height=0.8, landmark=True, radius=radius))
+    rng = np.random.default_rng(3)
+    errors = []
+    for pose in views_around(scenario, (0.4, 0.8, 1.5, 2.5), headings_off=(-0.6, 0.0, 0.6), count=72):
+        observations = extract(scan(scenario, pose, rng)).observations
+        errors.append(np.hypot(*landmark_from_observation(pose, observations[0])[0]))
+    assert len(errors) == 864
+    assert np.mean(np.array(errors) > 0.015) <= 0.05 and max(errors) < 0.05
+
+
+def test_a_box_seen_face_on_gets_the_wider_range_noise_and_a_pole_or_a_corner_does_not():
+    """One face says nothing of the depth behind it: the centre's range is uncertain by about the box's size."""
+    config = ScanLandmarkConfig()
+    face = room(box(0.0, 0.0, 0.10, 0.18))
+    rng = np.random.default_rng(5)
+    for distance in (0.4, 0.8, 1.2, 2.0):
+        pose = np.array([distance, 0.0, math.pi])
+        assert extract(scan(face, pose)).covariances[0][0, 0] == config.face_range_std ** 2
+        wide = [extract(scan(face, pose, rng)).covariances[0][0, 0] == config.face_range_std ** 2 for _ in range(20)]
+        assert sum(wide) >= 18, f'the 0.18 m face seen from {distance} m'
+        assert extract(scan(face, np.array([distance, distance, -0.75 * math.pi]))).covariances[0][0, 0] == (
+            config.range_std ** 2), 'across the corner'
+        pole = room(poles=(Pole(0.0, 0.0, 0.04),))
+        assert extract(scan(pole, pose)).covariances[0][0, 0] == config.range_std ** 2
 
 
 def test_filter_walking_past_an_open_enclosure_keeps_only_the_real_poles():

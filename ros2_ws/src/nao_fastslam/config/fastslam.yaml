@@ -30,4 +30,5 @@ fastslam:
     scan_max_concavity_m: 0.05   # an inside corner is not a pole
     scan_range_std: 0.03
     scan_bearing_std: 0.01
+    scan_face_range_std: 0.05    # range std of a box seen face-on: its depth is not seen
     scan_landmark_radius_m: -1.0 # < 0: estimate each landmark's radius from its width

@@ -102,6 +102,8 @@ SPECS = [
                     runtime=True, low=1e-6, high=10.0),
     parameters.Spec('scan_bearing_std', _EXTRACTOR.bearing_std, 'standard deviation of a landmark centre bearing '
                     '[rad]', runtime=True, low=1e-6, high=math.pi),
+    parameters.Spec('scan_face_range_std', _EXTRACTOR.face_range_std, 'standard deviation of the centre range of a '
+                    'box seen face-on, whose depth the scan does not show [m]', runtime=True, low=1e-6, high=10.0),
     parameters.Spec('scan_landmark_radius_m', -1.0, 'radius of every landmark [m]; < 0: estimated from each '
                     "cluster's width", runtime=True, low=-1.0, high=10.0),
 ]
@@ -134,7 +136,7 @@ class Settings:
             extractor = ScanLandmarkConfig(
                 **{name: values[f'scan_{name}'] for name in ('jump_threshold_m', 'min_beams', 'min_width_m',
                                                              'max_width_m', 'max_concavity_m', 'range_std',
-                                                             'bearing_std')},
+                                                             'bearing_std', 'face_range_std')},
                 landmark_radius_m=None if radius < 0.0 else radius)
         except ValueError as error:
             raise ValueError(f'scan_{error}') from None

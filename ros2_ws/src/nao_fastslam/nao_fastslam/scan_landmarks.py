@@ -20,9 +20,18 @@ not a piece of a wall, only if it is
 - convex toward the sensor: its middle does not lie behind the chord between
   its end points by more than max_concavity_m (an inside corner).
 
-A landmark is modelled as a circle: the observation is the centre, behind the
-visible surface by the radius (the scenario's radius if given, else estimated
-from the cluster's width).
+The observation is the landmark's centre, found by the cluster's shape:
+- a box corner (two straight faces meeting at a right angle, each seen over
+  CORNER_MIN_BEAMS beams and CORNER_MIN_SIDE_M, which a circle through the
+  points fits SHAPE_FIT_RATIO times worse than the two lines): the midpoint of
+  the two far ends, the diagonal of the rectangle;
+- otherwise a circle: behind the visible surface by the radius (the
+  scenario's radius if given, else estimated from the cluster's width). A
+  flat face (one line fits SHAPE_FIT_RATIO times better than a circle) is a
+  box seen face-on: how deep it is cannot be seen, so the centre's range gets
+  face_range_std (if it is the larger) instead of range_std.
+Taken as a circle, a box's centre is off by 2-3 cm in range and varies with
+the view: the filter then reads the box as the robot moving (docs/fastslam.md).
 
 The scan also says where a landmark would have been seen (ScanCoverage): the
 filter counts a landmark as missed only where the beams reached it.
@@ -35,6 +44,10 @@ import numpy as np
 
 RADIUS_REFINEMENT_STEPS = 3
 RECEDING_FRACTION = 0.5  # beyond a jump, a further rise of this fraction of it: a receding wall, not a background
+CORNER_MIN_BEAMS = 5  # beams on each face of a box corner, the corner beam included
+CORNER_MIN_SIDE_M = 0.05  # length of each face from the corner beam to the end beam
+CORNER_ANGLE_TOLERANCE_RAD = math.radians(15.0)  # the faces meet at 90 degrees give or take this
+SHAPE_FIT_RATIO = 1.5  # RMS residual of a circle fit over that of the lines: at least this for a corner or a face
 
 UNKNOWN, RETURN, NO_RETURN = 0, 1, 2
 
@@ -51,9 +64,11 @@ class ScanLandmarkConfig:
     landmark_radius_m: float | None = None  # None: estimate each cluster's radius from its width
     range_std: float = 0.03  # standard deviation of the centre's range [m]
     bearing_std: float = 0.01  # ... and of its bearing [rad]
+    face_range_std: float = 0.05  # ... of the range of a flat face's centre: the box's depth is not seen [m]
 
     def __post_init__(self):
-        for name in ('jump_threshold_m', 'max_width_m', 'max_concavity_m', 'range_std', 'bearing_std'):
+        for name in ('jump_threshold_m', 'max_width_m', 'max_concavity_m', 'range_std', 'bearing_std',
+                     'face_range_std'):
             _require_positive(name, getattr(self, name))
         if not (isinstance(self.min_width_m, (int, float)) and math.isfinite(self.min_width_m)
                 and 0.0 <= self.min_width_m <= self.max_width_m):
@@ -108,18 +123,26 @@ def extract_landmarks(ranges, angle_min, angle_increment, range_min, range_max,
     angles = angle_min + angle_increment * np.arange(len(ranges))
     with np.errstate(invalid='ignore'):
         points = np.stack([ranges * np.cos(angles), ranges * np.sin(angles)], axis=-1)
-    observations = []
+    observations, range_stds = [], []
     for beams in _clusters(ranges, kinds, config):
         if (len(beams) >= config.min_beams and _free_standing(ranges, kinds, beams)
                 and _compact(points[beams], config) and _convex(points, beams, config)):
-            observations.append(_centre(ranges, angles, points, beams, abs(angle_increment), config))
+            corner = _corner_centre(points[beams])
+            if corner is not None:
+                observations.append((math.hypot(*corner), math.atan2(corner[1], corner[0])))
+                range_stds.append(config.range_std)
+            else:
+                observations.append(_centre(ranges, angles, points, beams, abs(angle_increment), config))
+                range_stds.append(max(config.range_std, config.face_range_std) if _flat(points[beams])
+                                  else config.range_std)
     count = len(observations)
-    covariance = np.diag([config.range_std ** 2, config.bearing_std ** 2])
+    covariances = np.zeros((count, 2, 2))
+    covariances[:, 0, 0] = np.square(range_stds)
+    covariances[:, 1, 1] = config.bearing_std ** 2
     reach = np.where(kinds == RETURN, ranges, np.where(kinds == NO_RETURN, range_max, 0.0))
     if not np.any(kinds == RETURN):
         reach[:] = 0.0
-    return ScanObservations(np.array(observations, dtype=float).reshape(count, 2),
-                            np.tile(covariance, (count, 1, 1)),
+    return ScanObservations(np.array(observations, dtype=float).reshape(count, 2), covariances,
                             ScanCoverage(float(angle_min), float(angle_increment), reach))
 
 
@@ -178,6 +201,57 @@ def _convex(points, beams, config):
     third = len(beams) // 3
     middle = points[beams[third:len(beams) - third]]
     return float(np.median((middle - first) @ normal)) <= config.max_concavity_m
+
+
+def _corner_centre(points):
+    """Centre (2,) of the box whose corner the cluster's points (n, 2) show, or None if they show no box corner.
+
+    The corner is the point farthest from the chord of the end points; each
+    face gets a total-least-squares line. The end points projected onto their
+    lines are the rectangle's far vertices, so their midpoint is its centre.
+    """
+    first, last = points[0], points[-1]
+    chord = last - first
+    normal = np.array([chord[1], -chord[0]]) / max(math.hypot(*chord), 1e-12)
+    corner = int(np.argmax(np.abs((points - first) @ normal)))
+    faces = points[:corner + 1], points[corner:]
+    if min(len(faces[0]), len(faces[1])) < CORNER_MIN_BEAMS or min(
+            math.dist(points[corner], first), math.dist(points[corner], last)) < CORNER_MIN_SIDE_M:
+        return None
+    (start, along_start, residual_start), (end, along_end, residual_end) = (_line(face) for face in faces)
+    if abs(math.acos(min(1.0, abs(float(along_start @ along_end)))) - 0.5 * math.pi) > CORNER_ANGLE_TOLERANCE_RAD:
+        return None
+    lines_rms = math.sqrt((np.sum(residual_start ** 2) + np.sum(residual_end ** 2))
+                          / (len(residual_start) + len(residual_end)))
+    if _circle_rms(points) < SHAPE_FIT_RATIO * lines_rms:
+        return None
+    far_start = start + along_start * float((first - start) @ along_start)
+    far_end = end + along_end * float((last - end) @ along_end)
+    return 0.5 * (far_start + far_end)
+
+
+def _flat(points):
+    """True if one straight line fits the points (n, 2) SHAPE_FIT_RATIO times better than a circle: a box face."""
+    if len(points) < CORNER_MIN_BEAMS:
+        return False
+    _, _, residual = _line(points)
+    return _circle_rms(points) >= SHAPE_FIT_RATIO * math.sqrt(float(np.mean(residual ** 2)))
+
+
+def _line(points):
+    """Total-least-squares line through points (n, 2): a point on it, its unit direction, signed residuals (n,)."""
+    mean = points.mean(axis=0)
+    _, _, axes = np.linalg.svd(points - mean)
+    return mean, axes[0], (points - mean) @ axes[1]
+
+
+def _circle_rms(points):
+    """RMS distance of the points (n, 2) from their algebraic least-squares circle (Kasa fit)."""
+    design = np.column_stack([2.0 * points, np.ones(len(points))])
+    solution = np.linalg.lstsq(design, np.sum(points ** 2, axis=1), rcond=None)[0]
+    centre = solution[:2]
+    radius = math.sqrt(max(float(solution[2] + centre @ centre), 0.0))
+    return math.sqrt(float(np.mean((np.hypot(*(points - centre).T) - radius) ** 2)))
 
 
 def _centre(ranges, angles, points, beams, beam_spacing, config):
