@@ -1,4 +1,4 @@
-"""OdometryPairing: each scan gets the odometry at its stamp; it waits for /odom, but not once /odom has stopped."""
+"""OdometryPairing: each scan gets the odometry at its stamp; it waits for /odom, not once /odom has stopped."""
 import math
 
 import numpy as np
@@ -10,9 +10,9 @@ MS = 1_000_000
 TIMEOUT = 500 * MS
 
 
-def pairing_with_odometry(*stamps_ms):
+def pairing_with_odometry(*stamps_ms, max_waiting=20):
     """A pairing that has seen /odom at the given stamps, the pose at t ms being [t / 1000, 0, t / 100]."""
-    pairing = OdometryPairing(capacity=200, timeout_ns=TIMEOUT)
+    pairing = OdometryPairing(capacity=200, timeout_ns=TIMEOUT, max_waiting=max_waiting)
     for stamp in stamps_ms:
         assert pairing.odometry(stamp * MS, [stamp / 1000, 0.0, stamp / 100]) == []
     return pairing
@@ -50,8 +50,8 @@ def test_waiting_scans_are_released_in_order_by_the_odometry_that_reaches_them()
     assert [ready.scan for ready in pairing.odometry(250 * MS, [0.25, 0.0, 2.5])] == ['second']
 
 
-def test_once_the_odometry_is_overdue_every_waiting_scan_is_released_with_what_there_is():
-    """A scan stamped more than the timeout after the newest /odom: the odometry stopped."""
+def test_once_the_odometry_has_stopped_every_waiting_scan_is_released_with_what_there_is():
+    """No /odom since the previous scan, and this one more than the timeout after the newest."""
     pairing = pairing_with_odometry(0)
     assert pairing.scan(300 * MS, 'first') == []
     assert pairing.scan(500 * MS, 'second') == [], 'exactly the timeout after the odometry still waits'
@@ -60,13 +60,34 @@ def test_once_the_odometry_is_overdue_every_waiting_scan_is_released_with_what_t
     assert all(ready.odom_stamp_ns == 0 for ready in released), 'the newest odometry before them'
 
 
+def test_a_backlog_of_odometry_still_arriving_is_waited_for_beyond_the_timeout():
+    """A node that fell behind: its /odom queue lags the scans by more than the timeout, but /odom keeps coming."""
+    pairing = pairing_with_odometry(0)
+    assert pairing.scan(600 * MS, 'first') == [], 'odometry came since the previous scan'
+    assert pairing.odometry(20 * MS, [0.02, 0.0, 0.2]) == []
+    assert pairing.scan(700 * MS, 'second') == []
+    assert [ready.scan for ready in pairing.odometry(650 * MS, [0.65, 0.0, 6.5])] == ['first']
+    [ready] = pairing.odometry(700 * MS, [0.7, 0.0, 7.0])
+    assert ready.scan == 'second' and ready.odom_stamp_ns == 700 * MS
+
+
+def test_at_most_max_waiting_scans_wait_for_odometry_that_never_catches_up():
+    pairing = pairing_with_odometry(0, max_waiting=2)
+    assert pairing.scan(100 * MS, 'first') == []
+    assert pairing.odometry(10 * MS, [0.01, 0.0, 0.1]) == []
+    assert pairing.scan(200 * MS, 'second') == []
+    assert pairing.odometry(20 * MS, [0.02, 0.0, 0.2]) == []
+    [ready] = pairing.scan(300 * MS, 'third')
+    assert ready.scan == 'first' and ready.odom_stamp_ns == 20 * MS
+
+
 def test_without_any_odometry_a_scan_is_ready_at_once_without_a_pose():
-    [ready] = OdometryPairing(capacity=200, timeout_ns=TIMEOUT).scan(100 * MS, 'scan')
+    [ready] = OdometryPairing(capacity=200, timeout_ns=TIMEOUT, max_waiting=20).scan(100 * MS, 'scan')
     assert ready.odom_stamp_ns is None and ready.odom_pose is None
 
 
 def test_a_scan_older_than_every_odometry_kept_gets_the_oldest():
-    pairing = OdometryPairing(capacity=3, timeout_ns=TIMEOUT)
+    pairing = OdometryPairing(capacity=3, timeout_ns=TIMEOUT, max_waiting=20)
     for stamp in (0, 20, 40, 60):
         pairing.odometry(stamp * MS, [stamp, 0.0, 0.0])
     [ready] = pairing.scan(10 * MS, 'scan')

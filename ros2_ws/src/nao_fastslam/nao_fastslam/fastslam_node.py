@@ -47,6 +47,7 @@ from nao_fastslam.stamps import StampOrder
 ELLIPSE_SIGMA = 3.0
 ODOM_HISTORY = 200  # /odom messages kept: 4 s at the simulator's 50 Hz
 ODOM_QUEUE_DEPTH = 50  # 1 s at 50 Hz: a node that falls behind loses no /odom before its scans are paired
+MAX_WAITING_SCANS = 20  # 2 s at 10 Hz: odometry that never catches up releases the oldest scan (odometry.py)
 INPUT_TOPICS = ('/scan', '/odom')
 PUBLISHER_CHECK_PERIOD_S = 1.0
 SPIN_PERIOD_S = 0.1  # the longest a stop signal waits to be noticed [s, wall]
@@ -159,7 +160,7 @@ class FastSlamNode(Node):
         self.stamps = StampOrder(self.settings.reset_on_clock_jump.nanoseconds)
         self.jump_handle = self.watch_clock(self.settings.reset_on_clock_jump)
         parameters.watch(self, SPECS, Settings.from_values, self.apply_settings)
-        self.pairing = OdometryPairing(ODOM_HISTORY, self.settings.odom_timeout.nanoseconds)
+        self.pairing = OdometryPairing(ODOM_HISTORY, self.settings.odom_timeout.nanoseconds, MAX_WAITING_SCANS)
         self.odom_pose = None        # the /odom pose paired with the latest scan (x, y, yaw)
         self.predicted_odom = None   # the /odom pose the filter has been predicted up to
         self.crowded_topics = {}     # input topic -> its publishing nodes, when more than one
