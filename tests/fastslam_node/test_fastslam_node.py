@@ -242,8 +242,15 @@ def test_two_more_scan_publishers_with_interleaved_stamps_corrupt_nothing(ros_gr
 
 
 def test_a_scan_that_arrives_before_its_odometry_waits_for_it(ros_graph, turning):
-    """Turning at 0.5 rad/s, the scan placed at the /odom before it (0.1 s older) would be 0.05 rad off."""
+    """Turning at 0.5 rad/s, the scan placed at the /odom before it (0.1 s older) would be 0.05 rad off.
+
+    The odometry heading the node paired with the scan is read back from what
+    it publishes (map->odom correction = estimate * odom^-1), so the check does
+    not depend on the filter's estimate, whose particles differ from run to
+    run with the order in which the first messages arrive.
+    """
     feed = Feed(ros_graph)
+    corrections = ros_graph.subscribe('/slam/map_to_odom', PoseStamped)
     for frame in turning[:25]:
         feed.frame(frame)
     odom_msg, scan_msg, truth, _believed = turning[25]
@@ -254,12 +261,19 @@ def test_a_scan_that_arrives_before_its_odometry_waits_for_it(ros_graph, turning
     ros_graph.node.destroy_timer(resend)
     assert all(p.header.stamp != scan_msg.header.stamp for p in feed.poses), 'no pose before its odometry'
     feed.odom.publish(odom_msg)
-    ros_graph.spin_until(lambda: any(p.header.stamp == scan_msg.header.stamp for p in feed.poses), 20.0,
-                         'the pose once the odometry came')
+    ros_graph.spin_until(lambda: any(c.header.stamp == scan_msg.header.stamp for c in corrections), 20.0,
+                         'the pose and correction once the odometry came')
     pose = next(p for p in feed.poses if p.header.stamp == scan_msg.header.stamp).pose.pose
-    yaw = 2.0 * math.atan2(pose.orientation.z, pose.orientation.w)
-    print(f'fastslam node, scan before its odometry: heading error {math.remainder(yaw - truth[2], math.tau):+.4f} rad')
-    assert abs(math.remainder(yaw - truth[2], math.tau)) < 0.01
+    correction = next(c for c in corrections if c.header.stamp == scan_msg.header.stamp).pose
+    paired_yaw = yaw_of(pose.orientation) - yaw_of(correction.orientation)
+    error = math.remainder(paired_yaw - truth[2], math.tau)
+    print(f'fastslam node, scan before its odometry: paired odometry heading error {error:+.4f} rad, estimate '
+          f'{math.remainder(yaw_of(pose.orientation) - truth[2], math.tau):+.4f} rad')
+    assert abs(error) < 0.01
+
+
+def yaw_of(orientation):
+    return 2.0 * math.atan2(orientation.z, orientation.w)
 
 
 def test_a_clock_jump_back_resets_once_and_the_earlier_stamps_are_used(ros_graph, recording):
