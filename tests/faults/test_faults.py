@@ -64,15 +64,27 @@ def test_a_valid_new_goal_mid_avoidance_in_frame_odom_is_followed_by_every_node(
     run = mission('--until-goal', '--seed', '2')
     run.wait_for_avoidance()
     ros_graph.spin_until(lambda: corrections, 30.0, "FastSLAM's map->odom correction")
+    in_force_when_sent = len(corrections) - 1
     run.send_goal(2.2, 0.3, 'odom')  # turned into map by the planner once, with FastSLAM's correction
     run.wait_for_log('accepted; the plan for the previous goal is cancelled', 30.0)
+    # The planner used one of the corrections published while the goal was on its way.
+    candidates = [map_point(c.pose, (2.2, 0.3)) for c in corrections[in_force_when_sent:]]
     code, summary = run.finish()
     assert_safe_arrival(code, summary, run.log())
     goal = summary['goal']
-    assert goal != [2.0, 0.0] and math.dist(goal, (2.2, 0.3)) < 0.1  # odom is close to map here
+    assert min(math.dist(goal, c) for c in candidates) < 0.005, (goal, candidates)
+    assert math.dist(goal, (2.0, 0.0)) > 0.1
     shown = f'({goal[0]:.2f}, {goal[1]:.2f})'
     assert f'goal {shown} in force' in run.node_log('obstacle_monitor')
     assert f'new goal {shown}' in run.node_log('fpi_controller')
+
+
+def map_point(correction, point):
+    """point (in odom) in map, through the map->odom correction pose."""
+    yaw = 2.0 * math.atan2(correction.orientation.z, correction.orientation.w)
+    x, y = point
+    return (correction.position.x + math.cos(yaw) * x - math.sin(yaw) * y,
+            correction.position.y + math.sin(yaw) * x + math.cos(yaw) * y)
 
 
 def test_stamps_out_of_order_and_a_second_scan_publisher_corrupt_no_estimate(mission, ros_graph):
