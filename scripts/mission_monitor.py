@@ -36,6 +36,10 @@ LOST_DURATION_S = 2.0
 SAME_GOAL_M = 0.01
 EXIT_REACHED, EXIT_FAILED, EXIT_TIMEOUT, EXIT_UNREACHABLE, EXIT_DISAGREEMENT, EXIT_COLLISION = 0, 1, 2, 3, 4, 5
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Goal decisions are events: several can come within milliseconds (a burst of bad goals), and a depth of 1
+# would keep only the last; late joiners get the recent ones, which every reader matches to its goal by stamp.
+GOAL_STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def stamp_s(header):
@@ -81,7 +85,7 @@ class MissionMonitor:
         node.create_subscription(LandmarkArray, '/slam/landmarks', self._on_landmarks, 10)
         node.create_subscription(SimStatus, '/sim/status', self._on_status, 10)
         node.create_subscription(PoseStamped, '/foql/goal', self._on_goal, LATCHED)
-        node.create_subscription(GoalStatus, '/foql/goal_status', self._on_goal_status, LATCHED)
+        node.create_subscription(GoalStatus, '/foql/goal_status', self._on_goal_status, GOAL_STATUS_QOS)
         node.create_subscription(SafetyStatus, '/safety_stop/state', self._on_safety, 10)
 
     def world_to_map(self, xy):

@@ -44,14 +44,16 @@ class Monitor:
         t = self.t if t is None else t
         return rclpy_time(t)
 
-    def send_goal(self, x=3.0, y=0.0):
+    def send_goal(self, x=3.0, y=0.0, t=None):
         goal = PoseStamped()
         goal.header.frame_id = 'map'
-        goal.header.stamp = self.stamp()
+        goal.header.stamp = self.stamp(t)
         goal.pose.position.x, goal.pose.position.y = x, y
         goal.pose.orientation.w = 1.0
+        taken = self.log().count(f'goal ({x:.2f}, {y:.2f}) in force')
         self.goals.publish(goal)
-        self.graph.spin_until(lambda: f'goal ({x:.2f}, {y:.2f}) in force' in self.log(), 10.0, 'the goal taken')
+        self.graph.spin_until(lambda: self.log().count(f'goal ({x:.2f}, {y:.2f}) in force') > taken, 10.0,
+                              'the goal taken')
         return goal
 
     def step(self, poles, pose, frame='laser', t=None, with_pose=True):
@@ -173,6 +175,38 @@ def test_a_new_goal_during_avoidance_leaves_no_blind_state(monitor, ros_graph):
     count = len(monitor.alerts)
     monitor.step([POLE], (x, 0.0, 0.0))
     ros_graph.spin_until(lambda: len(monitor.alerts) > count, 10.0, 'an alert for the new goal')
+
+
+def test_a_plan_that_comes_before_its_goal_is_validated_once_the_goal_comes(monitor, ros_graph):
+    """Under load the latched /foql/goal reached the monitor 2 s late, after the plan it had asked for.
+
+    The plan (stamped after the goal) must be followed, not dropped with the
+    known pole re-alerting as if nothing had been planned.
+    """
+    goal_time = monitor.t
+    alert, x = monitor.walk_until_alert([POLE], start=0.08)
+    monitor.send_path([(x, 0.1 * k) for k in range(8)], alert.header.stamp)
+    ros_graph.spin_until(lambda: 'it waits for the goal' in monitor.log(), 10.0, 'the plan kept')
+    monitor.send_goal(t=goal_time)  # accepted before the alert, delivered after the plan
+    count = len(monitor.alerts)
+    for _ in range(3):
+        monitor.step([POLE], (x, 0.0, 0.0))
+    spin_briefly(ros_graph, monitor)
+    assert len(monitor.alerts) == count, monitor.log()
+
+
+def test_the_goal_in_force_delivered_again_keeps_the_plan(monitor, ros_graph):
+    goal = monitor.send_goal()
+    alert, x = monitor.walk_until_alert([POLE], start=0.08)
+    monitor.send_path([(x, 0.1 * k) for k in range(8)], alert.header.stamp)
+    ros_graph.spin_until(lambda: monitor.maps, 10.0, 'maps')
+    monitor.goals.publish(goal)  # the same goal (same stamp) again: a second delivery, not a new goal
+    count = len(monitor.alerts)
+    for _ in range(3):
+        monitor.step([POLE], (x, 0.0, 0.0))
+    spin_briefly(ros_graph, monitor)
+    assert len(monitor.alerts) == count, monitor.log()
+    assert monitor.log().count('goal (3.00, 0.00) in force') == 1
 
 
 def test_an_unreachable_goal_holds_the_monitor(monitor, ros_graph):

@@ -5,6 +5,7 @@ import pytest
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nao_foql_msgs.msg import GoalStatus, SimStatus, TrackingError
 from nav_msgs.msg import Odometry
+from rclpy.qos import DurabilityPolicy
 
 from mission_monitor import (EXIT_COLLISION, EXIT_DISAGREEMENT, EXIT_REACHED, EXIT_UNREACHABLE, GOAL_TOLERANCE_M,
                              LOST_DURATION_S, LOST_TOLERANCE_M, MissionMonitor)
@@ -16,9 +17,11 @@ class FakeNode:
 
     def __init__(self):
         self.callbacks = {}
+        self.qos = {}
 
-    def create_subscription(self, _type, topic, callback, _qos):
+    def create_subscription(self, _type, topic, callback, qos):
         self.callbacks[topic] = callback
+        self.qos[topic] = qos
 
 
 def stamped(msg, t):
@@ -65,6 +68,16 @@ class Mission:
 @pytest.fixture
 def mission():
     return Mission()
+
+
+def test_a_burst_of_goal_decisions_is_kept_and_counted(mission):
+    """Five bad goals within 20 ms: a depth-1 subscription lost one in a fault-suite run."""
+    qos = mission.node.qos['/foql/goal_status']
+    assert qos.depth >= 10 and qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    mission.goal(2.0, 0.0)
+    for reason in ('non-finite', 'too far', 'frame'):
+        mission.send('/foql/goal_status', GoalStatus(status=GoalStatus.REJECTED, reason=reason))
+    assert mission.monitor.goal_rejections == ['non-finite', 'too far', 'frame']
 
 
 def test_nothing_is_decided_while_the_robot_walks(mission):

@@ -45,6 +45,10 @@ from nao_foql_planner.progress import ProgressRules, ProgressWatch, route_remain
 from nao_foql_planner.ros_main import run_node
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Goal decisions are events: several can come within milliseconds (a burst of bad goals), and a depth of 1
+# would keep only the last; late joiners get the recent ones, which every reader matches to its goal by stamp.
+GOAL_STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LEARNER_ATTEMPTS = 3        # seeds tried before a learner failure ends the mission
 WATCH_PERIOD_S = 0.5        # progress and blocked-goal checks
 OCCUPIED = 100
@@ -171,7 +175,7 @@ class FoqlPlannerNode(Node):
         self.plans = 0
         self.answered = None        # stamp of the last alert planned for
         self.goal_publisher = self.create_publisher(PoseStamped, '/foql/goal', LATCHED)
-        self.status_publisher = self.create_publisher(GoalStatus, '/foql/goal_status', LATCHED)
+        self.status_publisher = self.create_publisher(GoalStatus, '/foql/goal_status', GOAL_STATUS_QOS)
         self.path_publisher = self.create_publisher(Path, '/foql/path', LATCHED)
         self.stats_publisher = self.create_publisher(LearningStats, '/foql/stats', 10)
         # Both durabilities: a latched publisher (bringup) reaches a planner that starts late, and a volatile

@@ -173,8 +173,12 @@ class ObstacleMonitor:
         blocking = self._path_violations(np.asarray(pose[:2], dtype=float)) if self.state == FOLLOWING else 0
         if max(close, blocking) < config.min_beams:
             return None
-        reason = (f'{close} obstacle points ahead within {config.trigger_distance if self.state == WALKING else config.safe_distance:g} m'
-                  if close >= config.min_beams else
+        if self.state == FOLLOWING:
+            ahead_reason = f'{close} new obstacle points ahead within {config.trigger_distance:g} m'
+        else:
+            ahead_reason = (f'{close} obstacle points ahead within {config.trigger_distance:g} m (known ones: '
+                            f'{config.safe_distance:g} m)')
+        reason = (ahead_reason if close >= config.min_beams else
                   f'{blocking} obstacle points within {config.path_clearance:g} m of the rest of the path')
         self.map.mark_reported(pose[:2], config.perception_radius)
         self.state, self._path, self._alert_time = AWAITING_PLAN, np.empty((0, 2)), t

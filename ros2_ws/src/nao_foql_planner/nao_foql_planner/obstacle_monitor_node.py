@@ -43,6 +43,10 @@ from nao_foql_planner.obstacle_monitor import MonitorConfig, ObstacleMonitor
 from nao_foql_planner.ros_main import run_node
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Goal decisions are events: several can come within milliseconds (a burst of bad goals), and a depth of 1
+# would keep only the last; late joiners get the recent ones, which every reader matches to its goal by stamp.
+GOAL_STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 PENDING_SCANS = 5           # scans waiting for their pose (FastSLAM answers each within a scan period)
 PUBLISHER_CHECK_PERIOD_S = 1.0
 UPDATE_TIMES_KEPT = 100_000  # map update durations kept for the figures logged at shutdown (~3 h of scans)
@@ -140,6 +144,8 @@ class ObstacleMonitorNode(Node):
         self.goal = None
         self.goal_stamp = None
         self.path_stamp = None
+        self.early_path = None  # a plan received before any goal (its /foql/goal delayed)
+        self.alert_stamp = None  # of the last alert published
         self.publisher = self.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
         self.map_publisher = self.create_publisher(OccupancyGrid, '/foql/local_map', LATCHED)
         self.checked_publisher = self.create_publisher(Header, '/foql/monitor/checked', 10)
@@ -147,7 +153,7 @@ class ObstacleMonitorNode(Node):
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
         self.create_subscription(Path, '/foql/path', self.on_path, LATCHED)
         self.create_subscription(PoseStamped, '/foql/goal', self.on_goal, LATCHED)
-        self.create_subscription(GoalStatus, '/foql/goal_status', self.on_goal_status, LATCHED)
+        self.create_subscription(GoalStatus, '/foql/goal_status', self.on_goal_status, GOAL_STATUS_QOS)
         self.create_timer(self.settings.map_period_s, self.publish_map)
         self.create_timer(PUBLISHER_CHECK_PERIOD_S, self.check_scan_publishers)
 
@@ -170,9 +176,21 @@ class ObstacleMonitorNode(Node):
         if msg.header.frame_id != 'map' or not all(math.isfinite(v) for v in goal):
             self.get_logger().error(f'/foql/goal must be finite and in frame "map": ignored')
             return
-        self.goal, self.goal_stamp = goal, Time.from_msg(msg.header.stamp)
-        self.monitor.new_goal()
-        self.get_logger().info(f'goal ({goal[0]:.2f}, {goal[1]:.2f}) in force: plan cancelled, walking')
+        stamp = Time.from_msg(msg.header.stamp)
+        if self.goal_stamp is not None and stamp <= self.goal_stamp:
+            return  # the goal in force delivered again (a latched replay), or an older one arriving late
+        self.goal, self.goal_stamp = goal, stamp
+        if self.alert_stamp is not None and self.alert_stamp >= stamp:
+            # Stamps say which goal a message is for: an alert stamped after the goal is the goal's own in
+            # every node (the planner plans it for this goal), so its plan and known obstacles stay.
+            self.get_logger().info(f'goal ({goal[0]:.2f}, {goal[1]:.2f}) in force: it is older than the last '
+                                   f'alert, which stays its own')
+        else:
+            self.monitor.new_goal()
+            self.get_logger().info(f'goal ({goal[0]:.2f}, {goal[1]:.2f}) in force: plan cancelled, walking')
+        early, self.early_path = self.early_path, None
+        if early is not None:
+            self.on_path(early)
 
     def on_goal_status(self, msg):
         if msg.status == GoalStatus.UNREACHABLE and self.goal_stamp is not None \
@@ -182,8 +200,12 @@ class ObstacleMonitorNode(Node):
 
     def on_path(self, msg):
         stamp = Time.from_msg(msg.header.stamp)
-        if self.goal_stamp is None or stamp < self.goal_stamp or (self.path_stamp is not None
-                                                                  and stamp < self.path_stamp):
+        if self.goal_stamp is None:
+            self.early_path = msg
+            self.get_logger().info('a plan came before any goal: it waits for the goal (on its way from the '
+                                   'planner)')
+            return
+        if stamp < self.goal_stamp or (self.path_stamp is not None and stamp < self.path_stamp):
             return  # for an older goal, or an older plan arriving late
         self.path_stamp = stamp
         self.monitor.path_received([[p.pose.position.x, p.pose.position.y] for p in msg.poses])
@@ -250,6 +272,7 @@ class ObstacleMonitorNode(Node):
         out.robot_pose.orientation.w = math.cos(pose[2] / 2.0)
         out.obstacle_points = [Point(x=float(x), y=float(y)) for x, y in alert.obstacle_points]
         self.publisher.publish(out)
+        self.alert_stamp = Time.from_msg(stamp)
         self.get_logger().info(f'obstacle alert: {alert.reason}, d_ro={alert.d_ro:.3f} m at ({pose[0]:.2f}, '
                                f'{pose[1]:.2f}), {len(out.obstacle_points)} obstacle points')
 

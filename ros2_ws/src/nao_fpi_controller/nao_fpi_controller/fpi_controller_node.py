@@ -48,6 +48,10 @@ from nao_fpi_controller.limits import WalkLimits
 from nao_fpi_controller.tracker import PathTracker, TrackerConfig, straight_line_path
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Goal decisions are events: several can come within milliseconds (a burst of bad goals), and a depth of 1
+# would keep only the last; late joiners get the recent ones, which every reader matches to its goal by stamp.
+GOAL_STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LIMIT_NAMES = ('max_forward_mps', 'max_backward_mps', 'max_lateral_mps', 'max_yaw_rate_rps')
 
 
@@ -149,7 +153,7 @@ class FpiControllerNode(Node):
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
         self.create_subscription(Path, '/foql/path', self.on_path, LATCHED)
         self.create_subscription(PoseStamped, '/foql/goal', self.on_goal, LATCHED)
-        self.create_subscription(GoalStatus, '/foql/goal_status', self.on_goal_status, LATCHED)
+        self.create_subscription(GoalStatus, '/foql/goal_status', self.on_goal_status, GOAL_STATUS_QOS)
         self.create_subscription(ObstacleAlert, '/foql/alert', self.on_alert, LATCHED)
         self.create_subscription(Header, '/foql/monitor/checked', self.on_checked, 10)
         self.create_timer(1.0 / self.settings.tracker.rate_hz, self.on_timer)
