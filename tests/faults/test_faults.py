@@ -64,9 +64,16 @@ def test_a_valid_new_goal_mid_avoidance_in_frame_odom_is_followed_by_every_node(
     run = mission('--until-goal', '--seed', '2')
     run.wait_for_avoidance()
     ros_graph.spin_until(lambda: corrections, 30.0, "FastSLAM's map->odom correction")
-    in_force_when_sent = len(corrections) - 1
-    run.send_goal(2.2, 0.3, 'odom')  # turned into map by the planner once, with FastSLAM's correction
-    run.wait_for_log('accepted; the plan for the previous goal is cancelled', 30.0)
+    accepted, no_correction = 'accepted; the plan for the previous goal is cancelled', 'no /slam/map_to_odom yet'
+    for _attempt in range(5):
+        # Under load the planner may not have FastSLAM's correction yet although this probe has: it then
+        # rejects the goal, rightly, and the goal is sent again.
+        in_force_when_sent, refused = len(corrections) - 1, run.log().count(no_correction)
+        run.send_goal(2.2, 0.3, 'odom')  # turned into map by the planner once, with FastSLAM's correction
+        ros_graph.spin_until(lambda: accepted in run.log() or run.log().count(no_correction) > refused, 30.0,
+                             'the planner deciding on the goal in odom')
+        if accepted in run.log():
+            break
     # The planner used one of the corrections published while the goal was on its way.
     candidates = [map_point(c.pose, (2.2, 0.3)) for c in corrections[in_force_when_sent:]]
     code, summary = run.finish()
