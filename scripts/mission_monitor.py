@@ -295,6 +295,7 @@ class MissionMonitor:
             'collisions': int(self.status.collisions) if self.status is not None else None,
             'min_clearance_m': self.min_clearance(),
             'sim_time_s': float(self.status.sim_time) if self.status is not None else None,
+            'goal_accepted_s': self.goal_in_force_stamp,  # sim time of the planner's acceptance (its stamp)
             'time_to_goal_s': (self.reached_at - self.goal_in_force_stamp
                                if self.reached_at is not None and self.goal_in_force_stamp is not None else None),
             'wall_time_s': float(wall_time_s),

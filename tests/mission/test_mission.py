@@ -93,5 +93,6 @@ def test_an_enclosed_goal_ends_as_unreachable_within_the_budget(ros_graph, tmp_p
     summary = summary_of(tmp_path)
     assert summary['unreachable_reason'] and not summary['reached_goal']
     assert summary['collisions'] == 0
-    # The budgets: 3 s blocked, or 40 s of walking without progress, after the walk there (about 25 s).
-    assert summary['sim_time_s'] - summary['alerts'][0]['stamp'] <= 60.0, summary
+    # The budgets: 3 s blocked, or 40 s of walking without progress, after the walk there (about 25 s). The
+    # end may come before any alert: the local map sees the walls round the goal from afar.
+    assert summary['sim_time_s'] - summary['goal_accepted_s'] <= 70.0, summary
