@@ -13,6 +13,7 @@ from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
 from nao_foql_msgs.msg import GoalStatus, LearningStats, ObstacleAlert
 from nao_foql_msgs.srv import PlanPath
 from nav_msgs.msg import OccupancyGrid, Path
+from rclpy.time import Time
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -187,6 +188,25 @@ def test_the_same_goal_twice_changes_nothing(planner, ros_graph):
     planner.goal_pose.publish(planner.goals[0])  # the same goal again (as a second publisher would send it)
     assert planner.send_goal(math.nan, 0.0).status == GoalStatus.REJECTED  # sent after it: it was handled
     assert len(planner.goals) == 1 and len(planner.paths[-1].poses) > 0
+
+
+def test_a_goal_before_the_clock_is_decided_and_stamped_once_the_clock_runs(ros_graph):
+    """bringup measures the time to the goal from the acceptance stamp: a goal accepted at 0 added the start-up."""
+    from rosgraph_msgs.msg import Clock
+    planner = Planner(ros_graph, 'use_sim_time:=true')
+    goal = PoseStamped()
+    goal.header.frame_id = 'map'
+    goal.pose.position.x, goal.pose.orientation.w = 2.0, 1.0
+    planner.goal_pose.publish(goal)
+    ros_graph.spin_until(lambda: 'a goal came before /clock' in planner.process.log_tail(), 10.0, 'the goal kept')
+    assert not planner.statuses and not planner.goals
+    clock = ros_graph.node.create_publisher(Clock, '/clock', 10)
+    ticks = iter(range(50, 10 ** 6))
+    ros_graph.node.create_timer(0.02, lambda: clock.publish(Clock(clock=Time(seconds=next(ticks) * 0.1).to_msg())))
+    ros_graph.spin_until(lambda: planner.statuses, 20.0, 'the goal decided')
+    assert planner.statuses[-1].status == GoalStatus.ACCEPTED
+    ros_graph.spin_until(lambda: planner.goals, 10.0, '/foql/goal')
+    assert Time.from_msg(planner.goals[-1].header.stamp).nanoseconds >= 5 * 10 ** 9
 
 
 def test_an_alert_from_before_the_goal_is_ignored(planner, ros_graph):

@@ -174,6 +174,7 @@ class FoqlPlannerNode(Node):
         self.landmarks = np.empty((0, 2))
         self.plans = 0
         self.answered = None        # stamp of the last alert planned for
+        self.goal_waiting_for_clock = None  # the last /goal_pose received while the clock read 0
         self.goal_publisher = self.create_publisher(PoseStamped, '/foql/goal', LATCHED)
         self.status_publisher = self.create_publisher(GoalStatus, '/foql/goal_status', GOAL_STATUS_QOS)
         self.path_publisher = self.create_publisher(Path, '/foql/path', LATCHED)
@@ -236,6 +237,13 @@ class FoqlPlannerNode(Node):
         return float(np.hypot(*(points - xy).T).min()) if len(points) else math.inf
 
     def on_goal_pose(self, msg):
+        if self.get_clock().now().nanoseconds == 0:
+            # Simulated time has not started (no /clock yet): a goal stamped 0 would carry no time, and
+            # bringup measures the time to the goal from this stamp. It is decided once the clock runs.
+            if self.goal_waiting_for_clock is None:
+                self.get_logger().info('a goal came before /clock: it is decided when the clock runs')
+            self.goal_waiting_for_clock = msg
+            return
         p, q = msg.pose.position, msg.pose.orientation
         try:
             goal = goal_in_map(msg.header.frame_id, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w), self.pose, self.odom_in_map)
@@ -293,6 +301,9 @@ class FoqlPlannerNode(Node):
 
     def watch_goal(self):
         """The goal in danger for goal_blocked_timeout_s, or no progress: an honest end."""
+        waiting, self.goal_waiting_for_clock = self.goal_waiting_for_clock, None
+        if waiting is not None:
+            self.on_goal_pose(waiting)
         if self.goal is None or self.unreachable is not None:
             return
         now = self.now_s()
