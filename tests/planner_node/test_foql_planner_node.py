@@ -9,6 +9,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
 from nao_foql_msgs.msg import GoalStatus, LearningStats, ObstacleAlert
 from nao_foql_msgs.srv import PlanPath
@@ -18,8 +19,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 MODULE = 'nao_foql_planner.foql_planner_node'
-SAFE_DISTANCE = 0.32
 PARAMS_FILE = pathlib.Path(__file__).resolve().parents[2] / 'ros2_ws/src/nao_foql_planner/config/foql_planner.yaml'
+SAFE_DISTANCE = yaml.safe_load(PARAMS_FILE.read_text())['foql_planner']['ros__parameters']['safe_distance_m']
 
 
 def pole_outline(x, y, radius=0.05, count=24):
@@ -129,7 +130,8 @@ def test_alert_gives_a_safe_latched_path_and_stats(ros_graph, algorithm):
     assert path.header.frame_id == 'map' and path.header.stamp == alert.header.stamp
     points = path_points(path)
     assert len(points) == stats.path_steps + 1
-    np.testing.assert_allclose(points[0], [0.2, 0.0], atol=0.051)
+    # From the robot's cell, or the nearest safe cell when the robot stands inside the danger area.
+    assert math.dist(points[0], (0.2, 0.0)) <= 0.1 + 1e-6, points[0]
     np.testing.assert_allclose(np.hypot(*np.diff(points, axis=0).T), 0.1, atol=1e-6)
     clearance = np.min(np.hypot(*(points[:, None, :] - PAPER_POINTS[None, :, :]).transpose(2, 0, 1)), axis=1)
     assert clearance.min() > SAFE_DISTANCE
@@ -177,7 +179,7 @@ def test_a_goal_in_the_danger_area_of_the_local_map_is_rejected(planner, ros_gra
     ros_graph.spin_until(lambda: planner.send_goal(2.0 + 0.011 * (next(tries) % 3), 0.0).status
                          == GoalStatus.REJECTED, 20.0, 'the map reaching the planner')
     assert 'danger area' in planner.statuses[-1].reason
-    assert planner.send_goal(2.0, -0.1).status == GoalStatus.ACCEPTED  # > 0.32 m from every occupied cell
+    assert planner.send_goal(2.0, -0.1).status == GoalStatus.ACCEPTED  # > 0.35 m from every occupied cell
 
 
 def test_the_same_goal_twice_changes_nothing(planner, ros_graph):

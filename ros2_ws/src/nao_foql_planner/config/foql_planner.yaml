@@ -24,8 +24,11 @@ foql_planner:
     # The paper's safe distance is 0.3 m. The board knows only what the laser has seen (never an
     # obstacle's unseen far side); on the paper scenario, paths planned at 0.3 m from the
     # trigger-pose returns came within 0.255 m of the true surfaces (6 trigger poses x 3
-    # learners x 4 seeds), at 0.32 m within 0.303 m. The 2 cm inflation covers what is unseen.
-    safe_distance_m: 0.32
+    # learners x 4 seeds), at 0.32 m within 0.303 m. In whole missions 0.32 m was not enough:
+    # tracking and localisation errors (2-5 cm) and corners seen late took 5 of 36 bench runs
+    # under 0.28 m (worst 0.247 m); at 0.35 m (with the monitor's path_clearance 0.30 m) 15 runs
+    # of the five tightest scenarios kept 0.302-0.357 m (README, Mission bench).
+    safe_distance_m: 0.35
     target_reward: 100.0        # Eq. 6
     danger_reward: -100.0       # Eq. 6
     gamma: 0.9                  # Eq. 4

@@ -9,9 +9,10 @@ obstacle_monitor:
     sector_half_angle_deg: 90.0  # only returns within this angle of the goal direction count
     perception_radius: 1.5       # map points within this range go into the alert [m]
     same_obstacle_radius: 0.15   # a return this close to a reported map cell belongs to a known obstacle [m]
-    path_clearance: 0.27         # map points this close to the rest of the followed path ask for a new plan [m]
-                                 # (the planner keeps 0.32 m: at 0.30 m new noisy returns of the walls of the
-                                 # narrow passage invalidated every plan through it)
+    path_clearance: 0.30         # map points this close to the rest of the followed path ask for a new plan [m]
+                                 # (the planner keeps 0.35 m; with 0.32 m, 0.30 here let new noisy returns of
+                                 # the narrow passage's walls invalidate every plan through it, and 0.27 let
+                                 # the robot pass corners seen late at 0.25-0.27 m)
     path_end_tolerance: 0.15     # the avoidance path is finished this close to its end [m]
     plan_timeout_s: 10.0         # an alert with no answer this long is raised again [s]
     pose_timeout: 0.5            # a scan whose /slam/pose does not come within this is dropped [s]
@@ -21,7 +22,7 @@ obstacle_monitor:
     laser_y: 0.0
     laser_yaw: 0.0
     # The local obstacle map (nao_foql_planner/local_map.py says why these values); read-only.
-    map_resolution_m: 0.025      # cell size [m]: quantisation stays well inside the 0.32 m planning margin
+    map_resolution_m: 0.025      # cell size [m]: quantisation stays well inside the 0.35 m planning margin
     map_size_m: 10.0             # side of the rolling window [m]
     map_recentre_distance_m: 0.5 # the window re-centres when the robot is this far from its centre [m]
     map_mark_max_range_m: 4.0    # returns farther than this are not marked [m]

@@ -35,7 +35,7 @@ class GoalRejected(ValueError):
 @dataclass(frozen=True)
 class GoalRules:
     max_distance_m: float = 20.0
-    safe_distance_m: float = 0.32
+    safe_distance_m: float = 0.35
     duplicate_tolerance_m: float = 0.01
 
     def __post_init__(self):

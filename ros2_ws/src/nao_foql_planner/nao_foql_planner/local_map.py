@@ -7,7 +7,7 @@ follows the robot), so neither its size nor the cost of a scan grows with the
 mission, and an obstacle that was misseen or has moved away is cleared, as in
 Nav2's obstacle layer.
 
-Grid. Cells of resolution_m (0.025 m: the planner plans at a 0.32 m safe
+Grid. Cells of resolution_m (0.025 m: the planner plans at a 0.35 m safe
 distance and the mission must keep 0.28 m: quantisation must stay at 1-2 cm)
 in a window of size_m (10 m, 400 x 400 cells, 4.64 MB). A cell is addressed by
 its map-frame index (floor(x / resolution), floor(y / resolution)), so a point
@@ -43,7 +43,7 @@ One scan (`update`; REP 117 ranges):
   same scan is not lowered by it: with 1 cm range noise a surface's returns
   spread over two cells, and the nearer ones must not be cleared by the beams
   that reach the farther ones. So obstacles may be up to 2 cells (5 cm) thick
-  toward the robot, which the 0.32 m safe distance absorbs.
+  toward the robot, which the 0.35 m safe distance absorbs.
 - A cell is raised at most once and lowered at most once per scan, whatever
   the number of beams through it, so the number of scans below does not depend
   on the range.

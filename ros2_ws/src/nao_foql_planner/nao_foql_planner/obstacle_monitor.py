@@ -8,7 +8,7 @@ scan's and the ones seen before that are still there. The alert carries them
 and the planner builds its board from them, so trigger and plan see the same
 obstacles (deciding on this scan's returns alone, the robot triggered 0.328 m
 from the cylinder's nearest return while returns seen a moment earlier lay
-within the planner's 0.32 m, and every plan began in the danger area).
+within the planner's safe distance, and every plan began in the danger area).
 
 d_ro is the smallest distance from the robot's centre (base_link) to a map
 point. A single noisy beam must not start a plan, so a trigger needs at least
@@ -54,7 +54,7 @@ class MonitorConfig:
     sector_half_angle: float = math.radians(90.0)  # points within this angle of the goal direction count
     perception_radius: float = 1.5   # map points within this range go into the alert [m]
     same_obstacle_radius: float = 0.15  # a return this close to a reported cell is a known obstacle [m]
-    path_clearance: float = 0.27     # map points closer than this to the rest of the path invalidate it [m]
+    path_clearance: float = 0.30     # map points closer than this to the rest of the path invalidate it [m]
     path_end_tolerance: float = 0.15  # the path is finished when the robot is this close to its end [m]
     plan_timeout_s: float = 10.0     # an alert unanswered this long is raised again [s]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
