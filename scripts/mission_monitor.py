@@ -24,7 +24,8 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nao_foql_msgs.msg import (GoalStatus, LandmarkArray, LearningStats, ObstacleAlert, SafetyStatus, SimStatus,
                                TrackingError)
 from nav_msgs.msg import Odometry, Path
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from nao_foql_planner.qos import GOAL_STATUS_QOS, LATCHED
 
 SAFE_DISTANCE_M = 0.3
 GOAL_TOLERANCE_M = 0.15
@@ -35,11 +36,6 @@ LOST_DURATION_S = 2.0
 """A pose estimate this far from the truth for this long (sim time) is a lost robot, whatever it believes."""
 SAME_GOAL_M = 0.01
 EXIT_REACHED, EXIT_FAILED, EXIT_TIMEOUT, EXIT_UNREACHABLE, EXIT_DISAGREEMENT, EXIT_COLLISION = 0, 1, 2, 3, 4, 5
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# Goal decisions are events: several can come within milliseconds (a burst of bad goals), and a depth of 1
-# would keep only the last; late joiners get the recent ones, which every reader matches to its goal by stamp.
-GOAL_STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def stamp_s(header):

@@ -33,7 +33,6 @@ from nao_foql_msgs.msg import GoalStatus, LandmarkArray, LearningStats, Obstacle
 from nao_foql_msgs.srv import PlanPath
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 
 from nao_foql_planner import parameters
@@ -41,14 +40,10 @@ from nao_foql_planner.config import COLLISION_OPTIONS, FIS_DANGER_READINGS, OFF_
 from nao_foql_planner.goals import GoalRejected, GoalRules, check_goal, goal_in_map, same_goal
 from nao_foql_planner.learner import ALGORITHMS
 from nao_foql_planner.planning import plan
+from nao_foql_planner.qos import GOAL_STATUS_QOS, LATCHED
 from nao_foql_planner.progress import ProgressRules, ProgressWatch, route_remaining
 from nao_foql_planner.ros_main import run_node
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# Goal decisions are events: several can come within milliseconds (a burst of bad goals), and a depth of 1
-# would keep only the last; late joiners get the recent ones, which every reader matches to its goal by stamp.
-GOAL_STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LEARNER_ATTEMPTS = 3        # seeds tried before a learner failure ends the mission
 WATCH_PERIOD_S = 0.5        # progress and blocked-goal checks
 OCCUPIED = 100

@@ -33,20 +33,16 @@ from std_msgs.msg import Header
 from nao_foql_msgs.msg import GoalStatus, ObstacleAlert
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from rclpy.time import Time
 from sensor_msgs.msg import LaserScan
 
 from nao_foql_planner import parameters
 from nao_foql_planner.local_map import LocalMap, LocalMapConfig
 from nao_foql_planner.obstacle_monitor import MonitorConfig, ObstacleMonitor
+from nao_foql_planner.qos import GOAL_STATUS_QOS, LATCHED
 from nao_foql_planner.ros_main import run_node
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# Goal decisions are events: several can come within milliseconds (a burst of bad goals), and a depth of 1
-# would keep only the last; late joiners get the recent ones, which every reader matches to its goal by stamp.
-GOAL_STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 PENDING_SCANS = 5           # scans waiting for their pose (FastSLAM answers each within a scan period)
 PUBLISHER_CHECK_PERIOD_S = 1.0
 UPDATE_TIMES_KEPT = 100_000  # map update durations kept for the figures logged at shutdown (~3 h of scans)
