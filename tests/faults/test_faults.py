@@ -74,9 +74,12 @@ def test_a_valid_new_goal_mid_avoidance_in_frame_odom_is_followed_by_every_node(
                              'the planner deciding on the goal in odom')
         if accepted in run.log():
             break
-    # The planner used one of the corrections published while the goal was on its way.
-    candidates = [map_point(c.pose, (2.2, 0.3)) for c in corrections[in_force_when_sent:]]
+    # The planner used one of the corrections published about when the goal was on its way: its newest
+    # may be older than this probe's (one run missed by 6.7 mm with the probe's window alone) or reach the
+    # probe only after the acceptance was logged, so ten (1 s of scans) either side count.
+    window = slice(max(0, in_force_when_sent - 10), len(corrections) + 10)
     code, summary = run.finish()
+    candidates = [map_point(c.pose, (2.2, 0.3)) for c in corrections[window]]
     assert_safe_arrival(code, summary, run.log())
     goal = summary['goal']
     assert min(math.dist(goal, c) for c in candidates) < 0.005, (goal, candidates)
