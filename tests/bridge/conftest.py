@@ -2,6 +2,8 @@
 import pytest
 
 from fake_naoqi import InProcessFakeNaoqi, start_fake_naoqi
+from nao_foql_sim.naoqi_client import ConnectionSettings
+from nao_foql_sim.naoqi_link import LinkConfig, RobotLink
 
 
 @pytest.fixture
@@ -11,7 +13,7 @@ def fake_robot():
     try:
         yield fake
     finally:
-        fake.drop()
+        fake.close()
 
 
 @pytest.fixture
@@ -22,3 +24,22 @@ def fake_naoqi_process(tmp_path):
         yield fake
     finally:
         fake.stop()
+
+
+@pytest.fixture
+def make_link():
+    """make_link(fake, recorder, **LinkConfig options) -> RobotLink; every link is closed at the end of the test.
+
+    A libqi session left open when the interpreter exits aborts it, so a failing
+    test must not leave one behind.
+    """
+    links = []
+
+    def make(fake, recorder, **options):
+        connection = ConnectionSettings('127.0.0.1', fake.port, connect_timeout_s=2.0, call_timeout_s=1.0)
+        links.append(RobotLink(LinkConfig(connection=connection, **options), recorder))
+        return links[-1]
+
+    yield make
+    for link in links:
+        link.close()

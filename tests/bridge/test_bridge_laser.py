@@ -23,13 +23,21 @@ def beam_of(angle):
     return round((angle - SPEC.angle_min) / SPEC.angle_increment)
 
 
-def test_a_return_lands_on_the_beam_its_bearing_rounds_to_and_the_rest_is_no_return():
+def test_a_return_lands_on_the_beam_its_bearing_rounds_to_and_the_rest_is_unknown():
+    """A beam without a row may be an URG error code (a black surface): NaN, REP 117's erroneous reading."""
     angle = 0.5
     ranges = laser_head_ranges([row(1234, angle), [0, 0.0, 0, 0]], SPEC, WIDE)
     assert ranges.shape == (SPEC.beam_count,) == (667,)
     assert ranges[beam_of(angle)] == pytest.approx(1.234)
     others = np.delete(ranges, beam_of(angle))
-    assert np.all(others == np.inf)
+    assert np.all(np.isnan(others))
+
+
+def test_beams_without_a_row_are_no_return_when_asked():
+    angle = 0.5
+    ranges = laser_head_ranges([row(1234, angle)], SPEC, WIDE, missing=math.inf)
+    assert ranges[beam_of(angle)] == pytest.approx(1.234)
+    assert np.all(np.delete(ranges, beam_of(angle)) == np.inf)   # WIDE covers the whole scan
 
 
 def test_padding_rows_are_ignored_but_a_return_straight_ahead_is_kept():
@@ -47,7 +55,7 @@ def test_two_returns_on_one_beam_keep_the_nearer():
 
 def test_beams_outside_the_opening_are_not_measured():
     opening = (-1.0, 1.0)
-    ranges = laser_head_ranges([], SPEC, opening)
+    ranges = laser_head_ranges([], SPEC, opening, missing=math.inf)
     angles = SPEC.beam_angles()
     inside = (angles >= opening[0] - URG_STEP_RAD / 2) & (angles <= opening[1] + URG_STEP_RAD / 2)
     assert np.all(np.isnan(ranges[~inside]))
@@ -57,7 +65,7 @@ def test_beams_outside_the_opening_are_not_measured():
 def test_head_yaw_turns_the_bearings_and_the_opening():
     """With the head turned 0.3 rad left, a return at 0.2 rad in the head is 0.5 rad off base_link's heading."""
     yaw = 0.3
-    ranges = laser_head_ranges([row(1000, 0.2)], SPEC, (-2.0, 2.0), head_yaw=yaw)
+    ranges = laser_head_ranges([row(1000, 0.2)], SPEC, (-2.0, 2.0), head_yaw=yaw, missing=math.inf)
     assert ranges[beam_of(0.2 + yaw)] == pytest.approx(1.0)
     assert ranges[beam_of(2.05)] == np.inf          # 1.75 rad in the head: measured, nothing there
     assert np.isnan(ranges[beam_of(-1.75)])         # -2.05 rad in the head: outside the opening

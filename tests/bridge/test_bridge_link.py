@@ -8,73 +8,15 @@ import numpy as np
 import pytest
 
 from fake_naoqi import DEFAULT_WORLD_OFFSET, InProcessFakeNaoqi
+from link_helpers import Recorder, wait_for
 from nao_foql_sim.laser import LaserSpec
-from nao_foql_sim.naoqi_client import ConnectionSettings, NaoqiError, NaoqiUnreachable, max_step_move_config
+from nao_foql_sim.naoqi_client import ConnectionSettings, NaoqiError, NaoqiUnreachable
 from nao_foql_sim.naoqi_link import Backoff, LinkConfig, RobotLink, pose_in_origin_frame
 from nao_foql_sim.robot_model import JOINT_NAMES
 from nao_foql_sim.walker import WalkLimits
 
 SPEC = LaserSpec()
 PAPER_CYLINDER = (0.595, -0.01, 0.05)   # paper_two_obstacles.yaml; the robot starts at the origin facing +x
-
-
-class Recorder:
-    """The listener side of the link: keeps what it was given, thread-safely."""
-
-    def __init__(self):
-        self.lock = threading.Lock()
-        self.odometry_samples, self.joint_states, self.scans, self.sonars, self.logs = [], [], [], [], []
-
-    def odometry(self, pose, twist):
-        with self.lock:
-            self.odometry_samples.append((time.monotonic(), pose, twist))
-
-    def joint_state(self, names, positions):
-        with self.lock:
-            self.joint_states.append((tuple(names), np.array(positions)))
-
-    def scan(self, ranges):
-        with self.lock:
-            self.scans.append(ranges)
-
-    def sonar(self, left, right):
-        with self.lock:
-            self.sonars.append((left, right))
-
-    def log(self, level, message):
-        with self.lock:
-            self.logs.append((level, message))
-
-    def logged(self, text):
-        with self.lock:
-            return any(text in message for _, message in self.logs)
-
-
-def wait_for(condition, timeout=10.0, what='the condition'):
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            raise TimeoutError(f'timed out after {timeout} s waiting for {what}')
-        time.sleep(0.01)
-
-
-@pytest.fixture
-def make_link():
-    """make_link(fake, recorder, **LinkConfig options) -> RobotLink; every link is closed at the end of the test.
-
-    A libqi session left open when the interpreter exits aborts it, so a failing
-    test must not leave one behind.
-    """
-    links = []
-
-    def make(fake, recorder, **options):
-        connection = ConnectionSettings('127.0.0.1', fake.port, connect_timeout_s=2.0, call_timeout_s=1.0)
-        links.append(RobotLink(LinkConfig(connection=connection, **options), recorder))
-        return links[-1]
-
-    yield make
-    for link in links:
-        link.close()
 
 
 @pytest.fixture
@@ -122,7 +64,7 @@ def test_commands_are_clamped_to_the_walking_limits_and_sent_with_the_max_step_g
     limits = WalkLimits()
     assert first[:3] == pytest.approx([limits.max_forward, limits.max_sideways, limits.max_turn], abs=1e-6)
     assert second[:3] == pytest.approx([-limits.max_backward, -limits.max_sideways, -limits.max_turn], abs=1e-6)
-    assert first[3] == max_step_move_config() == [['MaxStepX', 0.08], ['MaxStepY', 0.16], ['MaxStepTheta', 0.5]]
+    assert first[3] == [['MaxStepX', 0.08], ['MaxStepY', 0.16], ['MaxStepTheta', 0.524]]   # the robot's maxima
 
 
 def test_without_the_max_step_gait_move_gets_no_config(fake_robot, make_link):
@@ -179,6 +121,7 @@ def test_odometry_starts_at_zero_and_follows_the_robot_in_the_start_frame(runnin
     for _ in range(8):
         link.command(0.1, 0.0, 0.3)
         time.sleep(0.1)
+    walked_at = time.monotonic()
     link.command(0.0, 0.0, 0.0)
     wait_for(lambda: fake.nao.state()['velocity'] == [0.0, 0.0, 0.0], what='the stop')
     stopped_at = time.monotonic()
@@ -187,8 +130,9 @@ def test_odometry_starts_at_zero_and_follows_the_robot_in_the_start_frame(runnin
     truth = fake.nao.true_pose()   # room frame; the paper scenario starts at (0, 0, 0)
     assert truth[0] > 0.05 and truth[2] > 0.15
     assert pose == pytest.approx(truth, abs=1e-4)
-    twists = [twist for _, _, twist in recorder.odometry_samples if twist[0] > 0.0]
-    assert twists and twists[-1] == pytest.approx((0.1, 0.0, 0.3), abs=1e-6)
+    walking = [twist for arrived, _, twist in recorder.odometry_samples if walked_at - 0.4 < arrived < walked_at]
+    assert len(walking) >= 4
+    assert np.median(walking, axis=0) == pytest.approx((0.1, 0.0, 0.3), abs=0.005)   # base_link, from the poses
 
 
 def test_pose_in_origin_frame_undoes_the_world_offset():
@@ -345,7 +289,7 @@ def test_close_stops_and_takes_the_configured_posture_then_rests(fake_robot, mak
 
 def test_a_failing_listener_ends_the_link_thread_after_stopping_the_walk(fake_robot, make_link):
     class Failing(Recorder):
-        def odometry(self, pose, twist):
+        def odometry(self, pose, twist, acquired_at):
             if fake_robot.nao.state()['velocity'][0] > 0.0:
                 raise RuntimeError('listener bug')
 

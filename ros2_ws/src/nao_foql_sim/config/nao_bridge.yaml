@@ -27,8 +27,12 @@ nao_bridge:
     max_yaw_rate_rps: 0.5
     # Outputs (rates in wall time).
     odom_rate_hz: 20.0
-    odom_use_sensors: true       # getRobotPosition from the joint sensors rather than the commands
+    odom_use_sensors: true       # the torso pose (getPosition) from the joint sensors rather than the commands
+    heartbeat_rate_hz: 10.0      # ALMemory NaoFoql/Bridge/Heartbeat, watched by the on-robot watchdog
     joint_states_rate_hz: 10.0
     scan_source: "laser_head"    # laser_head: ALLaser of the NAO laser head; none: /scan comes from another driver
     scan_rate_hz: 10.0
+    missing_beam_value: "nan"    # a beam ALLaser wrote no row for: nan = unknown (an URG error code looks the same
+                                 # as nothing within range; REP 117), inf = no return (only for rooms all within
+                                 # 5.6 m and surfaces that always reflect)
     publish_sonar: true          # sonar/left, sonar/right (sensor_msgs/Range)

@@ -2,10 +2,13 @@
 
 Subscribes /cmd_vel; publishes /odom (odom -> base_link), /joint_states,
 /scan (frame `laser`, sensor-data QoS, the simulator's beam geometry) and,
-as naoqi_driver names them, sonar/left and sonar/right. It runs on wall time:
-there is no /clock and no /sim/* topic. The NAOqi side (connection, start-up,
-watchdog, reconnection, shutdown) is naoqi_link.RobotLink; this node only
-declares the parameters and turns the link's samples into messages.
+as naoqi_driver names them, sonar/left and sonar/right; serves /nao/wake_up
+(std_srvs/Trigger), the one way to wake a robot that is resting. It runs on
+wall time: there is no /clock and no /sim/* topic. Every message is stamped
+with the moment the robot read it (the link's estimate), not its arrival.
+The NAOqi side (connection, start-up, watchdog, faults, reconnection,
+shutdown) is naoqi_link.RobotLink; this node only declares the parameters and
+turns the link's samples into messages.
 
 Exit codes: 2 for a bad parameter, 1 when the robot is unreachable or refuses
 the start-up (or the link fails), 0 after a normal shutdown.
@@ -18,15 +21,18 @@ import rclpy
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState, LaserScan, Range
+from std_srvs.srv import Trigger
 
 from nao_foql_sim.laser import LaserSpec
 from nao_foql_sim.naoqi_client import ConnectionSettings, NaoqiError
+from nao_foql_sim.naoqi_laser import MISSING_BEAM_VALUES
 from nao_foql_sim.naoqi_link import SCAN_SOURCES, LinkConfig, RobotLink, check_positive
 from nao_foql_sim.parameters import Spec, declare, watch
 from nao_foql_sim.stop_signals import StopSignals
@@ -87,17 +93,22 @@ PARAMETERS = (
     Spec('max_yaw_rate_rps', LIMIT_DEFAULTS.max_turn, 'turning rate limit, rad/s (> 0)', low=0.0, high=5.0),
     Spec('odom_rate_hz', field_default(LinkConfig, 'odom_rate_hz'), '/odom rate, wall time (> 0)', low=0.0, high=200.0),
     Spec('odom_use_sensors', field_default(LinkConfig, 'odom_use_sensors'),
-         'getRobotPosition from the joint sensors rather than the commands'),
+         'the torso pose (getPosition) from the joint sensors rather than the commands'),
     Spec('joint_states_rate_hz', field_default(LinkConfig, 'joint_states_rate_hz'), '/joint_states rate (> 0)',
          low=0.0, high=200.0),
     Spec('scan_source', field_default(LinkConfig, 'scan_source'),
          f'{" | ".join(SCAN_SOURCES)}: ALLaser of the NAO laser head, or no /scan (another driver publishes it)'),
     Spec('scan_rate_hz', field_default(LaserSpec, 'rate_hz'), '/scan rate (> 0)', low=0.0, high=100.0),
+    Spec('missing_beam_value', field_default(LinkConfig, 'missing_beam_value'),
+         f'{" | ".join(MISSING_BEAM_VALUES)}: a beam ALLaser wrote no row for (an URG error code or nothing within '
+         f'range) is NaN, unknown (REP 117), or +inf, no return'),
+    Spec('heartbeat_rate_hz', field_default(LinkConfig, 'heartbeat_rate_hz'),
+         'rate of the ALMemory heartbeat the on-robot watchdog watches (> 0)', low=0.0, high=100.0),
     Spec('publish_sonar', field_default(LinkConfig, 'publish_sonar'), 'publish sonar/left and sonar/right'),
     Spec('sonar_rate_hz', field_default(LinkConfig, 'sonar_rate_hz'), 'sonar rate (> 0)', low=0.0, high=100.0),
 )
 LINK_FIELDS = ('command_timeout_s', 'odom_rate_hz', 'joint_states_rate_hz', 'sonar_rate_hz', 'scan_source',
-               'publish_sonar', 'wake_up_on_start', 'start_posture', 'posture_speed', 'max_step_gait',
+               'missing_beam_value', 'heartbeat_rate_hz', 'publish_sonar', 'wake_up_on_start', 'start_posture', 'posture_speed', 'max_step_gait',
                'odom_use_sensors', 'shutdown_posture', 'rest_on_shutdown', 'reconnect_initial_s', 'reconnect_max_s')
 
 
@@ -126,6 +137,7 @@ class NaoBridgeNode(Node):
         self.sonar_publishers = ([self.create_publisher(Range, topic, 10) for topic in ('sonar/left', 'sonar/right')]
                                  if self.config.publish_sonar else [])
         self.create_subscription(Twist, '/cmd_vel', self.on_cmd_vel, 10)
+        self.create_service(Trigger, '/nao/wake_up', self.on_wake_up)
         self.create_timer(1.0, self.check_link)
         watch(self, PARAMETERS, link_config_from, self.apply)
         self.add_on_set_parameters_callback(self.keep_wall_time)
@@ -151,17 +163,28 @@ class NaoBridgeNode(Node):
         except ValueError as error:
             self.get_logger().warn(f'/cmd_vel ignored: {error}', throttle_duration_sec=2.0)
 
+    def on_wake_up(self, request, response):
+        """Wake the robot and stand it up; blocks this executor meanwhile (the robot is resting: nothing moves)."""
+        settings = self.config.connection
+        self.get_logger().info('/nao/wake_up called: waking the robot and standing it up')
+        response.success, response.message = self.link.wake_up(3 * settings.motion_timeout_s + settings.call_timeout_s)
+        (self.get_logger().info if response.success else self.get_logger().warning)(
+            f'/nao/wake_up: {response.message}')
+        return response
+
     def check_link(self):
         if self.link.failure is not None:
             raise LinkFailed(f'the NAOqi link failed: {self.link.failure!r}')
 
     # robot -> ROS (called from the link thread, which main() joins before the node goes)
-    def _stamp(self):
-        return self.get_clock().now().to_msg()
+    def _stamp(self, acquired_at):
+        """ROS time of a link-clock instant: now, less how long ago the robot read it."""
+        age = max(0.0, self.link.clock() - acquired_at)
+        return (self.get_clock().now() - Duration(nanoseconds=round(age * 1e9))).to_msg()
 
-    def odometry(self, pose, twist):
+    def odometry(self, pose, twist, acquired_at):
         msg = Odometry()
-        msg.header.stamp = self._stamp()
+        msg.header.stamp = self._stamp(acquired_at)
         msg.header.frame_id = 'odom'
         msg.child_frame_id = 'base_link'
         x, y, yaw = pose
@@ -170,17 +193,17 @@ class NaoBridgeNode(Node):
         msg.twist.twist.linear.x, msg.twist.twist.linear.y, msg.twist.twist.angular.z = twist
         self.odom_publisher.publish(msg)
 
-    def joint_state(self, names, positions):
+    def joint_state(self, names, positions, acquired_at):
         msg = JointState()
-        msg.header.stamp = self._stamp()
+        msg.header.stamp = self._stamp(acquired_at)
         msg.name = list(names)
         msg.position = [float(value) for value in positions]
         self.joint_publisher.publish(msg)
 
-    def scan(self, ranges):
+    def scan(self, ranges, acquired_at):
         spec = self.config.laser
         msg = LaserScan()
-        msg.header.stamp = self._stamp()
+        msg.header.stamp = self._stamp(acquired_at)
         msg.header.frame_id = 'laser'
         msg.angle_min, msg.angle_max, msg.angle_increment = spec.angle_min, spec.angle_max, spec.angle_increment
         msg.scan_time = spec.scan_period
@@ -188,8 +211,8 @@ class NaoBridgeNode(Node):
         msg.ranges = ranges.astype(float).tolist()
         self.scan_publisher.publish(msg)
 
-    def sonar(self, left, right):
-        stamp = self._stamp()
+    def sonar(self, left, right, acquired_at):
+        stamp = self._stamp(acquired_at)
         for publisher, frame, value in zip(self.sonar_publishers, SONAR_FRAMES, (left, right)):
             msg = Range()
             msg.header.stamp = stamp

@@ -11,38 +11,56 @@ ALMemory/ALLaser/ALSonar.java, NAOqi 2.1) and used by the ROS driver
 (github.com/ros-naoqi/naoqi_driver, src/converters/*.cpp):
 ALMotion.wakeUp(), rest(), moveInit(), move(x, y, theta, moveConfig) in m/s
 and rad/s in FRAME_ROBOT, stopMove(), setAngles(names, angles, speed),
-getRobotPosition(useSensors) -> [x, y, theta] in FRAME_WORLD,
-getRobotVelocity() -> [vx, vy, wz], getBodyNames("Body"),
+getPosition(name, space, useSensors) -> [x, y, z, wx, wy, wz] (space 1 =
+FRAME_WORLD), getRobotVelocity() -> [vx, vy, wz], getMoveConfig(name) ->
+[[key, value], ...], robotIsWakeUp(), getBodyNames("Body"),
 getAngles("Body", useSensors); ALRobotPosture.goToPosture(name, speed) -> bool;
-ALMemory.getData(key), getListData(keys); ALLaser.laserON(), laserOFF(),
-setOpeningAngle(min_rad, max_rad), setDetectingLength(min_mm, max_mm);
-ALSonar.subscribe(name), unsubscribe(name).
+ALMemory.getData(key), getListData(keys), insertData(key, value);
+ALLaser.laserON(), laserOFF(), setOpeningAngle(min_rad, max_rad),
+setDetectingLength(min_mm, max_mm); ALSonar.subscribe(name), unsubscribe(name).
+
+A call either answers, or fails in one of two ways the bridge must tell
+apart: the robot answered with an error (a missing ALMemory key, a refused
+argument: NaoqiRemoteError, the link is fine) or the link is gone (no answer
+in time, socket closed: NaoqiError).
 """
 from dataclasses import dataclass
 from math import isfinite
+import threading
+import time
 
 import qi
-
-from nao_foql_sim.walker import MAX_STEP_FORWARD_M, MAX_STEP_TURN_RAD
 
 DEFAULT_PORT = 9559
 """NAOqi's plain-TCP port; NAOqi 2.9 takes authenticated connections on tcps port 9503."""
 
-MAX_STEP_Y_M = 0.16
-"""ALMotion's MaxStepY maximum (foot separation 0.10 m plus the sideways step, walker.py)."""
+FRAME_WORLD = 1
+"""ALMotion's space constant for the world frame (FRAME_TORSO 0, FRAME_WORLD 1, FRAME_ROBOT 2)."""
+
+MOVE_CONFIG_STEP_KEYS = ('MaxStepX', 'MaxStepY', 'MaxStepTheta')
 
 SONAR_KEYS = ('Device/SubDeviceList/US/Left/Sensor/Value', 'Device/SubDeviceList/US/Right/Sensor/Value')
 """NAO's sonar ranges in metres (naoqi_driver src/converters/sonar.cpp)."""
 
+HEAD_ANGLE_KEYS = ('Device/SubDeviceList/HeadYaw/Position/Sensor/Value',
+                   'Device/SubDeviceList/HeadPitch/Position/Sensor/Value')
+"""Measured head joint angles (rad), read in the same getListData as the laser array they turn."""
+
 LASER_VALUE_KEY = 'Device/Laser/Value'
 LASER_MIN_ANGLE_KEY = 'Device/Laser/MinAngle'
 LASER_MAX_ANGLE_KEY = 'Device/Laser/MaxAngle'
+LASER_ENABLE_KEY = 'Device/Laser/LaserEnable'
+"""ALLaser's keys: Value, MinAngle and MaxAngle exist only once its thread reached the URG; laserON sets LaserEnable."""
 
 _quiet = False
 
 
 class NaoqiError(RuntimeError):
     """A NAOqi call failed or did not answer in time: the link is considered lost."""
+
+
+class NaoqiRemoteError(NaoqiError):
+    """The robot answered with an error (e.g. an ALMemory key that does not exist): the link itself is up."""
 
 
 class NaoqiUnreachable(NaoqiError):
@@ -125,22 +143,84 @@ def open_session(settings: ConnectionSettings) -> 'qi.Session':
     return session
 
 
-def max_step_move_config() -> list:
-    """ALMotion move config with the largest steps NAOqi's gait protection allows.
+def step_maxima(move_config) -> dict:
+    """MaxStepX/Y/Theta from ALMotion.getMoveConfig("Max") ([[key, value], ...]); NaoqiError if one is missing."""
+    try:
+        config = {str(key): float(value) for key, value in move_config}
+    except (TypeError, ValueError):
+        config = {}
+    missing = [key for key in MOVE_CONFIG_STEP_KEYS if not (key in config and isfinite(config[key])
+                                                            and config[key] > 0.0)]
+    if missing:
+        raise NaoqiError(f'getMoveConfig("Max") gave {move_config!r}: no positive {", ".join(missing)}')
+    return {key: config[key] for key in MOVE_CONFIG_STEP_KEYS}
+
+
+def max_step_move_config(maxima: dict) -> list:
+    """ALMotion move config with the robot's largest steps (its getMoveConfig("Max")).
 
     With NAOqi's default gait (MaxStepX 0.04 m) NAO walks about 0.1 m/s; the
     limits the controller and the simulator use (0.16 m/s forward, walker.py)
-    need these maxima.
+    need the maxima.
     """
-    return [['MaxStepX', MAX_STEP_FORWARD_M], ['MaxStepY', MAX_STEP_Y_M], ['MaxStepTheta', MAX_STEP_TURN_RAD]]
+    return [[key, maxima[key]] for key in MOVE_CONFIG_STEP_KEYS]
+
+
+class Call:
+    """One NAOqi call in flight: its answer, when it was sent and when it was answered (link clock).
+
+    The robot read what it returns somewhere between sending and answering;
+    with a symmetric link the midpoint of the two is the best estimate
+    (acquired_at), which is what the bridge stamps its messages with.
+    """
+
+    def __init__(self, future, what: str, timeout_s: float, session, clock, on_done=None):
+        self.what, self._future, self._session, self._clock = what, future, session, clock
+        self.sent_at = clock()
+        self.deadline = self.sent_at + timeout_s
+        self._timeout_s = timeout_s
+        self._answered = threading.Event()
+        self.answered_at = None
+
+        def answered(_future):
+            self.answered_at = clock()
+            self._answered.set()
+            if on_done is not None:
+                on_done()
+
+        future.addCallback(answered)
+
+    def done(self) -> bool:
+        return self._answered.is_set()
+
+    @property
+    def acquired_at(self) -> float:
+        return 0.5 * (self.sent_at + (self.answered_at if self.answered_at is not None else self._clock()))
+
+    def result(self):
+        """The answer, waiting until the deadline; NaoqiRemoteError or NaoqiError (see the module docstring)."""
+        remaining_ms = max(0, round((self.deadline - self._clock()) * 1000))
+        try:
+            value = self._future.value(remaining_ms)
+        except RuntimeError as error:
+            reason = str(error).strip().splitlines()[0] if str(error).strip() else repr(error)
+            if 'timeout' in reason.lower() or not self._future.isFinished():
+                raise NaoqiError(f'{self.what} failed: no answer within {self._timeout_s:g} s') from None
+            if self._session.isConnected():
+                raise NaoqiRemoteError(f'{self.what} failed: {reason}') from None
+            raise NaoqiError(f'{self.what} failed: {reason}') from None
+        if self.answered_at is None:
+            self.answered_at = self._clock()
+        return value
 
 
 class NaoRobot:
     """The robot's NAOqi services behind one session, every call bounded by a timeout."""
 
-    def __init__(self, session, settings: ConnectionSettings):
+    def __init__(self, session, settings: ConnectionSettings, clock=time.monotonic):
         self._session = session
         self._settings = settings
+        self._clock = clock
         self._services = {}
 
     def has_service(self, name: str) -> bool:
@@ -153,26 +233,25 @@ class NaoRobot:
     def _service(self, name: str):
         if name not in self._services:
             try:
-                self._services[name] = self._session.service(name, _async=True).value(self._timeout_ms(False))
+                timeout_ms = round(self._settings.call_timeout_s * 1000)
+                self._services[name] = self._session.service(name, _async=True).value(timeout_ms)
             except RuntimeError as error:
                 raise NaoqiError(f'{name} unavailable at {self._settings.url}: {str(error).strip()}') from None
         return self._services[name]
 
-    def _timeout_ms(self, motion: bool) -> int:
-        seconds = self._settings.motion_timeout_s if motion else self._settings.call_timeout_s
-        return round(seconds * 1000)
+    def start(self, service: str, method: str, *args, motion: bool = False, on_done=None) -> Call:
+        """service.method(*args) sent now, answered later (Call); motion=True: it may take motion_timeout_s."""
+        proxy = self._service(service)
+        timeout_s = self._settings.motion_timeout_s if motion else self._settings.call_timeout_s
+        try:
+            future = getattr(proxy, method)(*args, _async=True)
+        except RuntimeError as error:
+            raise NaoqiError(f'{service}.{method} failed: {str(error).strip()}') from None
+        return Call(future, f'{service}.{method}', timeout_s, self._session, self._clock, on_done)
 
     def _call(self, service: str, method: str, *args, motion: bool = False):
-        """service.method(*args); motion=True for calls that block until the robot has moved."""
-        proxy = self._service(service)
-        try:
-            return getattr(proxy, method)(*args, _async=True).value(self._timeout_ms(motion))
-        except RuntimeError as error:
-            reason = str(error).strip().splitlines()[0]
-            if 'timeout' in reason.lower():
-                limit = self._settings.motion_timeout_s if motion else self._settings.call_timeout_s
-                reason = f'no answer within {limit:g} s'
-            raise NaoqiError(f'{service}.{method} failed: {reason}') from None
+        """service.method(*args), waited for; motion=True for calls that block until the robot has moved."""
+        return self.start(service, method, *args, motion=motion).result()
 
     # ALMotion / ALRobotPosture
     def wake_up(self) -> None:
@@ -189,42 +268,64 @@ class NaoRobot:
         """Head yaw and pitch to zero: the laser head then scans level, straight ahead of base_link."""
         self._call('ALMotion', 'setAngles', ['HeadYaw', 'HeadPitch'], [0.0, 0.0], float(speed))
 
-    def move(self, vx: float, vy: float, wz: float, move_config: list | None = None) -> None:
+    def start_move(self, vx: float, vy: float, wz: float, move_config: list | None = None, on_done=None) -> Call:
         """Walk at a body-frame velocity (m/s, rad/s) until told otherwise: ALMotion.move has no timeout."""
         args = (float(vx), float(vy), float(wz)) + ((move_config,) if move_config else ())
-        self._call('ALMotion', 'move', *args)
+        return self.start('ALMotion', 'move', *args, on_done=on_done)
+
+    def move(self, vx: float, vy: float, wz: float, move_config: list | None = None) -> None:
+        self.start_move(vx, vy, wz, move_config).result()
+
+    def start_stop_move(self, on_done=None) -> Call:
+        """stopMove blocks on the robot until the walk has finished its steps (about a second)."""
+        return self.start('ALMotion', 'stopMove', motion=True, on_done=on_done)
 
     def stop_move(self) -> None:
-        self._call('ALMotion', 'stopMove', motion=True)
+        self.start_stop_move().result()
+
+    def is_awake(self) -> bool:
+        """ALMotion.robotIsWakeUp: false once rested (chest button, rest(), the fall manager after a fall)."""
+        return bool(self._call('ALMotion', 'robotIsWakeUp'))
+
+    def step_maxima(self) -> dict:
+        return step_maxima(self._call('ALMotion', 'getMoveConfig', 'Max'))
 
     def rest(self) -> None:
         self._call('ALMotion', 'rest', motion=True)
 
-    def robot_position(self, use_sensors: bool) -> list:
-        """[x, y, theta] of the robot on the ground in NAOqi's FRAME_WORLD (its dead reckoning since boot)."""
-        return list(self._call('ALMotion', 'getRobotPosition', bool(use_sensors)))
+    def torso_pose(self, use_sensors: bool) -> list:
+        """[x, y, z, wx, wy, wz] of the torso in FRAME_WORLD: base_link and the laser ride on it.
 
-    def robot_velocity(self) -> list:
-        """[vx, vy, wz]; naoqi_driver publishes it as the base_link twist, and so does the bridge."""
-        return list(self._call('ALMotion', 'getRobotVelocity'))
+        getRobotPosition would be the feet's average, which moves a step at a
+        time; naoqi_driver's odometry uses this call too.
+        """
+        return list(self._call('ALMotion', 'getPosition', 'Torso', FRAME_WORLD, bool(use_sensors)))
+
+    def start_torso_pose(self, use_sensors: bool, on_done=None) -> Call:
+        return self.start('ALMotion', 'getPosition', 'Torso', FRAME_WORLD, bool(use_sensors), on_done=on_done)
 
     def body_names(self) -> list:
         return list(self._call('ALMotion', 'getBodyNames', 'Body'))
 
-    def body_angles(self, use_sensors: bool = True) -> list:
-        """Joint angles (rad) in the order of body_names()."""
-        return list(self._call('ALMotion', 'getAngles', 'Body', bool(use_sensors)))
+    def start_body_angles(self, on_done=None) -> Call:
+        """Measured joint angles (rad) in the order of body_names()."""
+        return self.start('ALMotion', 'getAngles', 'Body', True, on_done=on_done)
 
-    def head_angles(self) -> list:
-        """Measured [HeadYaw, HeadPitch] (rad): the laser head turns with them."""
-        return list(self._call('ALMotion', 'getAngles', ['HeadYaw', 'HeadPitch'], True))
+    def start_is_awake(self, on_done=None) -> Call:
+        return self.start('ALMotion', 'robotIsWakeUp', on_done=on_done)
 
-    # ALMemory, the laser head and the sonars
+    def start_insert(self, key: str, value, on_done=None) -> Call:
+        """ALMemory.insertData: how the bridge's heartbeat reaches a watchdog running on the robot."""
+        return self.start('ALMemory', 'insertData', key, value, on_done=on_done)
+
     def memory_value(self, key: str):
         return self._call('ALMemory', 'getData', key)
 
     def memory_values(self, keys) -> list:
         return list(self._call('ALMemory', 'getListData', list(keys)))
+
+    def start_memory_values(self, keys, on_done=None) -> Call:
+        return self.start('ALMemory', 'getListData', list(keys), on_done=on_done)
 
     def configure_laser(self, min_angle: float, max_angle: float, min_range_mm: int, max_range_mm: int) -> None:
         self._call('ALLaser', 'setOpeningAngle', float(min_angle), float(max_angle))

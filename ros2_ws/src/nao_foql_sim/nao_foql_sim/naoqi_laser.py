@@ -15,13 +15,22 @@ The simulator publishes LaserSpec's geometry (667 beams of 0.36 deg over
 240 deg, symmetric about straight ahead), and every consumer is written for
 it, so each laser-head return goes to the beam its bearing rounds to. Where
 two returns fall on one beam the nearer one is kept: for obstacle avoidance
-the near surface is the one that matters. A beam inside the opening that got
-no return is +inf (nothing within range, REP 117); a beam outside the opening
-is NaN (not measured). Returns closer than the detecting minimum are dropped
-by ALLaser itself, so -inf appears only if the detecting length was set
-below LaserSpec.range_min.
+the near surface is the one that matters.
+
+A beam inside the opening that got no row is NaN by default. ALLaser writes
+a row only for a length within the detecting length, so a missing row is
+either "nothing within 5.6 m" or one of the URG's error codes (lengths below
+20 mm, returned for dark, glossy or too-close surfaces and too-weak echoes);
+the array cannot tell them apart. REP 117 keeps +inf for "no return within
+range" and NaN for an erroneous reading, and every consumer here reads NaN as
+unknown, never as free: a black obstacle must not become free space.
+missing=inf restores "no return" for rooms that are all within the laser's
+range and surfaces that all reflect. A beam outside the opening is NaN (not
+measured). Returns beyond LaserSpec.range_max are +inf; returns closer than
+the detecting minimum are dropped by ALLaser itself, so -inf appears only if
+the detecting length was set below LaserSpec.range_min.
 """
-from math import isfinite, pi
+from math import inf, isfinite, nan, pi
 
 import numpy as np
 
@@ -32,6 +41,9 @@ URG_STEP_RAD = 2.0 * pi / 1024
 
 URG_OPENING_RAD = (-2.35619449, 2.092349795)
 """The widest opening ALLaser.setOpeningAngle accepts (its parameter documentation)."""
+
+MISSING_BEAM_VALUES = {'nan': nan, 'inf': inf}
+"""The node's missing_beam_value choices: what a beam without a row becomes (see the module docstring)."""
 
 
 def requested_opening(spec: LaserSpec) -> tuple[float, float]:
@@ -44,13 +56,15 @@ def detecting_length_mm(spec: LaserSpec) -> tuple[int, int]:
     return round(spec.range_min * 1000.0), round(spec.range_max * 1000.0)
 
 
-def laser_head_ranges(points, spec: LaserSpec, opening: tuple[float, float], head_yaw: float = 0.0) -> np.ndarray:
+def laser_head_ranges(points, spec: LaserSpec, opening: tuple[float, float], head_yaw: float = 0.0,
+                      missing: float = nan) -> np.ndarray:
     """Ranges (m) in LaserSpec's beam order from a "Device/Laser/Value" array.
 
     points: the ALMemory array, rows [length_mm, angle_rad, x_mm, y_mm] (zero
     rows are padding). opening: (min, max) angle ALLaser applied, in the head's
     frame. head_yaw: HeadYaw (rad) when the scan was taken; the laser turns
     with the head, so bearings in base_link's heading are angle + head_yaw.
+    missing: the value of a beam inside the opening without a row (NaN or +inf).
     """
     table = np.asarray(points, dtype=float)
     if table.size == 0:
@@ -68,8 +82,8 @@ def laser_head_ranges(points, spec: LaserSpec, opening: tuple[float, float], hea
     returned = table[table[:, 0] > 0.0]
     beams = np.rint((returned[:, 1] + head_yaw - spec.angle_min) / spec.angle_increment).astype(int)
     on_scan = (beams >= 0) & (beams < spec.beam_count)
-    ranges = np.full(spec.beam_count, np.inf)
-    np.minimum.at(ranges, beams[on_scan], returned[on_scan, 0] / 1000.0)
+    ranges = np.full(spec.beam_count, missing)
+    np.fmin.at(ranges, beams[on_scan], returned[on_scan, 0] / 1000.0)   # fmin: a return beats a NaN
     ranges[ranges > spec.range_max] = np.inf
     ranges[ranges < spec.range_min] = -np.inf
 
