@@ -17,6 +17,7 @@ backed by a tiny kinematic robot standing in a scenario room:
 - getBodyNames("Body") lists the joints in NAOqi's chain order (Head, LArm,
   LLeg, RLeg, RArm), not the simulator's, and the angles follow the simulator's
   gait animation, so a bridge that does not map joints by name is caught;
+- the room has walls 1 m beyond the course (in_a_room);
 - "Device/Laser/Value" is the ALLaser array (769 rows [length_mm, angle_rad,
   x_mm, y_mm], returns packed first, zero padding) from an analytic 2-D ray
   cast of the scenario at URG-04LX steps (2*pi/1024) from the head, which
@@ -49,6 +50,7 @@ or `python fake_naoqi.py --scenario NAME --url-file PATH [--port N]`.
 """
 import argparse
 import asyncio
+import dataclasses
 import math
 import os
 import signal
@@ -63,7 +65,7 @@ import qi
 
 from nao_foql_sim.gait import STEP_PERIOD_S, GaitAnimator
 from nao_foql_sim.robot_model import JOINT_INDEX, base_to_laser
-from nao_foql_sim.scenario import load_scenario
+from nao_foql_sim.scenario import Obstacle, load_scenario
 from nao_foql_sim.walker import WalkLimits, body_increment, rotate, wrap_angle
 
 NAOQI_BODY_ORDER = (
@@ -88,6 +90,7 @@ LASER_KEYS = ('Device/Laser/Value', 'Device/Laser/MinAngle', 'Device/Laser/MaxAn
 LASER_ENABLE_KEY = 'Device/Laser/LaserEnable'
 LASER_FAULTS = ('', 'no_value_key', 'no_returns')
 FRAME_WORLD = 1
+ROOM_MARGIN_M, WALL_THICKNESS_M = 1.0, 0.1
 TORSO_HEIGHT_M = 0.33
 MOVE_CONFIG_MAX = [['MaxStepX', 0.08], ['MaxStepY', 0.16], ['MaxStepTheta', 0.524], ['MaxStepFrequency', 1.0],
                    ['StepHeight', 0.04], ['TorsoWx', 0.122], ['TorsoWy', 0.122]]
@@ -101,14 +104,38 @@ def _plain(value):
     return value
 
 
+def in_a_room(scenario):
+    """The scenario inside the four walls of a room 1 m beyond its start, goal and obstacles.
+
+    A real laboratory has walls within the laser head's 5.6 m; without them
+    nearly every beam would get no row (NaN, unknown) and the safety stop would
+    rightly call the scan blind.
+    """
+    xs = [scenario.start.x, scenario.goal[0]] + [o.x for o in scenario.obstacles]
+    ys = [scenario.start.y, scenario.goal[1]] + [o.y for o in scenario.obstacles]
+    low_x, high_x = min(xs) - ROOM_MARGIN_M, max(xs) + ROOM_MARGIN_M
+    low_y, high_y = min(ys) - ROOM_MARGIN_M, max(ys) + ROOM_MARGIN_M
+    width, depth = high_x - low_x, high_y - low_y
+
+    def wall(x, y, sx, sy):
+        return Obstacle('box', x, y, 2.0, False, size=(sx, sy, 2.0))
+
+    walls = (wall(low_x, (low_y + high_y) / 2, WALL_THICKNESS_M, depth),
+             wall(high_x, (low_y + high_y) / 2, WALL_THICKNESS_M, depth),
+             wall((low_x + high_x) / 2, low_y, width, WALL_THICKNESS_M),
+             wall((low_x + high_x) / 2, high_y, width, WALL_THICKNESS_M))
+    return dataclasses.replace(scenario, obstacles=tuple(scenario.obstacles) + walls)
+
+
 class FakeNao:
     """The robot behind the fake services; every method takes the lock and first brings the motion up to now."""
 
     def __init__(self, scenario, world_offset=DEFAULT_WORLD_OFFSET, laser_head=True, laser_fault='',
-                 clock=time.monotonic):
+                 room=True, clock=time.monotonic):
         if laser_fault not in LASER_FAULTS:
             raise ValueError(f'laser_fault must be one of {LASER_FAULTS}, got {laser_fault!r}')
         self.scenario = scenario
+        self._room = in_a_room(scenario) if room else scenario
         self.laser_head = laser_head
         self.laser_fault = laser_fault
         self.error_sector = None
@@ -255,7 +282,7 @@ class FakeNao:
         """Ranges (m) along head-frame angles from the laser, +inf where nothing is within 5.6 m."""
         x, y, yaw = self._pose
         origin = np.array([x, y]) + rotate(self._laser_origin, yaw)
-        return self.scenario.ray_ranges(origin, yaw + self._head['HeadYaw'] + head_angles,
+        return self._room.ray_ranges(origin, yaw + self._head['HeadYaw'] + head_angles,
                                         LASER_LENGTH_LIMITS_MM[1] / 1000.0)
 
     def laser_value(self):

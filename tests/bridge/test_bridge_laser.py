@@ -113,7 +113,7 @@ def test_a_fake_laser_head_scan_sees_a_pole_at_its_range_and_bearing():
     pole = Obstacle('cylinder', distance * math.cos(bearing), distance * math.sin(bearing), height=0.6,
                     landmark=True, radius=radius)
     scenario = Scenario('one_pole', Pose2D(0.0, 0.0), (3.0, 0.0), (pole,), (), 0.02)
-    nao = FakeNao(scenario, world_offset=(0.0, 0.0, 0.0))
+    nao = FakeNao(scenario, world_offset=(0.0, 0.0, 0.0), room=False)
     nao.set_laser(on=True, opening=requested_opening(SPEC), lengths=detecting_length_mm(SPEC))
     ranges = laser_head_ranges(nao.laser_value(), SPEC, tuple(nao.laser_opening()))
     nearest = int(np.nanargmin(ranges))

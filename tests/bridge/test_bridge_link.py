@@ -195,8 +195,7 @@ def test_sonars_come_left_then_right_the_obstacles_being_on_the_right(running):
     _, _, recorder = running
     wait_for(lambda: recorder.sonars, what='sonar ranges')
     left, right = recorder.sonars[-1]
-    assert left == pytest.approx(2.55)   # nothing: the sonar's maximum
-    assert right < 2.0
+    assert right < 1.0 < left   # the right sonar sees the cylinder, the left one only the room's wall
 
 
 def test_a_robot_without_the_laser_head_is_refused_unless_the_scan_comes_from_elsewhere(make_link):

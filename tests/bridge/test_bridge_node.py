@@ -12,6 +12,7 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState, LaserScan, Range
+from std_srvs.srv import Trigger
 
 from fake_naoqi import start_fake_naoqi
 from nao_foql_sim.laser import LaserSpec
@@ -60,7 +61,7 @@ def test_topics_frames_rates_commands_and_shutdown(ros_graph, fake_naoqi_process
     assert (scan.angle_min, scan.angle_increment) == pytest.approx((SPEC.angle_min, math.radians(0.36)))
     assert (scan.range_min, scan.range_max) == pytest.approx((0.02, 5.6))
     ranges = np.array(scan.ranges)
-    assert np.isinf(ranges).sum() > 500                                 # most beams see nothing (REP 117: +inf)
+    assert np.isfinite(ranges).sum() > 600   # the fake room's walls return on nearly every beam
     nearest = int(np.nanargmin(ranges))                                  # the paper's cylinder at (0.595, -0.01)
     assert ranges[nearest] == pytest.approx(math.hypot(0.595, 0.01) - 0.05, abs=0.003)
     assert SPEC.angle_min + nearest * SPEC.angle_increment == pytest.approx(math.atan2(-0.01, 0.595), abs=0.02)
@@ -189,7 +190,7 @@ def test_parameters_have_descriptors_and_only_the_shutdown_actions_change_at_run
                                              ListParameters.Request()).result.names if name not in RCLPY_PARAMETERS]
     descriptors = ros_graph.call(DescribeParameters, '/nao_bridge/describe_parameters',
                                  DescribeParameters.Request(names=names)).descriptors
-    assert len(descriptors) == 27 and all(d.description for d in descriptors)
+    assert len(descriptors) == 29 and all(d.description for d in descriptors)
     assert {d.name for d in descriptors if not d.read_only} == RUNTIME_PARAMETERS
     port = next(d for d in descriptors if d.name == 'nao_port')
     assert (port.integer_range[0].from_value, port.integer_range[0].to_value) == (1, 65535)
@@ -210,3 +211,25 @@ def test_parameters_have_descriptors_and_only_the_shutdown_actions_change_at_run
     assert bridge.popen.wait(timeout=20) == 0
     shutdown = [c[1:] for c in fake_naoqi_process.calls() if c[0] > before_stop]
     assert shutdown[:2] == [['ALMotion.stopMove'], ['ALRobotPosture.goToPosture', 'Crouch', 0.5]]
+
+
+def test_a_rested_robot_holds_commands_until_nao_wake_up_is_called(ros_graph, fake_naoqi_process):
+    bridge = start_bridge(ros_graph, fake_naoqi_process.port)
+    odometry = ros_graph.subscribe('/odom', Odometry)
+    ros_graph.spin_until(lambda: odometry, 20.0, '/odom')
+    fake_naoqi_process.control().rest()   # the chest button
+    wait_for_log(ros_graph, bridge, 'the robot is resting')
+    rested_at = time.monotonic()
+    commands = ros_graph.node.create_publisher(Twist, '/cmd_vel', 10)
+    ros_graph.wait_for_subscriber('/cmd_vel')
+    walk = Twist()
+    walk.linear.x = 0.1
+    sender = ros_graph.node.create_timer(0.1, lambda: commands.publish(walk))
+    wait_for_log(ros_graph, bridge, 'commands are held: the robot is resting')
+    assert not [c for c in fake_naoqi_process.calls() if c[0] > rested_at and c[1] in ('ALMotion.move',
+                                                                                       'ALMotion.wakeUp')]
+    response = ros_graph.call(Trigger, '/nao/wake_up', Trigger.Request(), timeout=60.0)
+    assert response.success, response.message
+    ros_graph.spin_until(lambda: any(c[0] > rested_at for c in fake_naoqi_process.calls('ALMotion.move')), 10.0,
+                         'a move once awake')
+    ros_graph.node.destroy_timer(sender)

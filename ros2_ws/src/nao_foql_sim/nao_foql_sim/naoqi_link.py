@@ -265,6 +265,7 @@ class RobotLink:
         self._limits = config.limits
         self._move_config = None
         self._resting = False
+        self._woken_at = -np.inf       # an awake check sent before a wake-up answers for the time before it
         self._faults = {}              # sensor -> reason
         self._held_reported = False
         self._heartbeat = 0
@@ -578,7 +579,7 @@ class RobotLink:
         except NaoqiError as error:
             self._answer_wake_ups(False, f'the link failed during the wake-up: {error}')
             raise
-        self._resting = False
+        self._resting, self._woken_at = False, self._clock()
         self._hold_until_new_command()
         posture = f', {self.config.start_posture}' if self.config.start_posture else ''
         self._listener.log('info', f'woken on request: wakeUp{posture}, moveInit; commands from now on move it')
@@ -686,7 +687,9 @@ class RobotLink:
         return [self._robot.start_is_awake(on_done)]
 
     def _finish_awake(self, calls) -> None:
-        self._set_resting(not calls[0].result(), 'while connected')
+        awake = calls[0].result()
+        if calls[0].sent_at > self._woken_at:
+            self._set_resting(not awake, 'while connected')
 
     def _start_heartbeat(self, on_done):
         self._heartbeat += 1
