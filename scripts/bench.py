@@ -27,6 +27,7 @@ SECTIONS = {
     'mission': 'mission_bench:bench_mission',
     'map': 'nao_foql_planner.local_map_benchmark:bench_local_map',
     'sim_lockstep': 'nao_foql_sim.lockstep_bench:bench_lockstep',
+    'bridge': 'bridge_bench:bench_bridge',
 }
 
 

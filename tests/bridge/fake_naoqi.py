@@ -607,7 +607,7 @@ class LatencyRelay:
                 if not data:
                     break
             await delivering
-        except (ConnectionError, OSError):
+        except (ConnectionError, OSError, asyncio.CancelledError):
             delivering.cancel()
             writer.close()
 
@@ -620,10 +620,21 @@ class LatencyRelay:
         await asyncio.gather(self._pipe(reader, upstream_writer), self._pipe(upstream_reader, writer),
                              return_exceptions=True)
 
+    async def _shutdown(self):
+        self._server.close()
+        tasks = [task for task in asyncio.all_tasks() if task is not asyncio.current_task()]
+        for task in tasks:
+            task.cancel()
+        await asyncio.gather(*tasks, return_exceptions=True)
+
     def close(self):
-        self._loop.call_soon_threadsafe(self._server.close)
+        """Cut the link: every connection through the relay closes (idempotent)."""
+        if self._loop.is_closed():
+            return
+        asyncio.run_coroutine_threadsafe(self._shutdown(), self._loop).result(timeout=5)
         self._loop.call_soon_threadsafe(self._loop.stop)
         self._thread.join(timeout=5)
+        self._loop.close()
 
 
 class InProcessFakeNaoqi:

@@ -73,6 +73,9 @@ HEAD_LEVEL_TOLERANCE_RAD = 0.05
 HEARTBEAT_KEY = 'NaoFoql/Bridge/Heartbeat'
 """ALMemory key the bridge increments every heartbeat period; the on-robot watchdog watches it."""
 
+WATCHDOG_SERVICE = 'NaoFoqlWatchdog'
+"""The NAOqi service robot/nao_foql_watchdog.py registers on the robot."""
+
 LASER_QUIET_S = 1.0
 """A laser head with no return for this long is not scanning (start-up refuses it; later it is a sensor fault)."""
 
@@ -297,6 +300,13 @@ class RobotLink:
         """First connection and start-up, in the caller's thread; NaoqiError (NaoqiUnreachable) if it fails."""
         self._open()
         self._listener.log('info', f'connected to NAOqi at {self.config.connection.url}')
+        if self._robot.has_service(WATCHDOG_SERVICE):
+            self._listener.log('info', f'the on-robot watchdog ({WATCHDOG_SERVICE}) runs: it stops the walk if '
+                                       f'the heartbeat from this bridge stops')
+        else:
+            self._listener.log('warn', f'no on-robot watchdog ({WATCHDOG_SERVICE}) on the robot: if the link dies '
+                                       f'mid-walk the robot keeps walking at its last command. Deploy '
+                                       f'robot/nao_foql_watchdog.py (docs/nao_bridge.md)')
 
     def start(self) -> None:
         """Run the link thread (after connect())."""
