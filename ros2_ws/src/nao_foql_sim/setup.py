@@ -14,6 +14,7 @@ setup(
         ('share/' + PACKAGE + '/config', glob('config/*')),
         ('share/' + PACKAGE + '/scenarios', glob('scenarios/*')),
         ('share/' + PACKAGE + '/urdf', glob('urdf/*')),
+        ('share/' + PACKAGE + '/robot', glob('robot/*')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
