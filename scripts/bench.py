@@ -56,6 +56,9 @@ def main():
         json.dump(result, output, indent=2)
         output.write('\n')
     print(json.dumps(result, indent=2))
+    if 'bridge' in result:
+        from bridge_bench import exit_past_libqi
+        exit_past_libqi()
 
 
 if __name__ == '__main__':

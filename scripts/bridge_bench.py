@@ -17,6 +17,7 @@ Also section `bridge` of scripts/bench.py.
 """
 import argparse
 import json
+import os
 import sys
 import threading
 import time
@@ -120,6 +121,14 @@ def main():
     if args.json:
         args.json.write_text(text + '\n')
     print(text)
+    exit_past_libqi()
+
+
+def exit_past_libqi():
+    """Exit 0 without interpreter teardown: libqi's threads abort it once a session has served in-process."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 if __name__ == '__main__':

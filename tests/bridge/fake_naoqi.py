@@ -612,13 +612,13 @@ class LatencyRelay:
             writer.close()
 
     async def _connection(self, reader, writer):
+        """One client's connection; cancelled by close(), which it takes as the end (asyncio would log it)."""
         try:
             upstream_reader, upstream_writer = await asyncio.open_connection('127.0.0.1', self.target_port)
-        except OSError:
+            await asyncio.gather(self._pipe(reader, upstream_writer), self._pipe(upstream_reader, writer),
+                                 return_exceptions=True)
+        except (OSError, asyncio.CancelledError):
             writer.close()
-            return
-        await asyncio.gather(self._pipe(reader, upstream_writer), self._pipe(upstream_reader, writer),
-                             return_exceptions=True)
 
     async def _shutdown(self):
         self._server.close()
