@@ -19,7 +19,6 @@ import argparse
 import json
 import os
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -32,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'tests' / 'bridge')
 import numpy as np  # noqa: E402
 
 from fake_naoqi import InProcessFakeNaoqi  # noqa: E402
+from link_helpers import Recorder  # noqa: E402
 from nao_foql_sim.naoqi_client import ConnectionSettings  # noqa: E402
 from nao_foql_sim.naoqi_link import LinkConfig, RobotLink  # noqa: E402
 
@@ -39,43 +39,17 @@ COMMAND_RATE_HZ = 20.0
 KINDS = ('odometry', 'joint_state', 'scan', 'sonar')
 
 
-class CountingListener:
-    def __init__(self):
-        self.lock = threading.Lock()
-        self.counts = dict.fromkeys(KINDS, 0)
-
-    def _count(self, kind):
-        with self.lock:
-            self.counts[kind] += 1
-
-    def odometry(self, *args):
-        self._count('odometry')
-
-    def joint_state(self, *args):
-        self._count('joint_state')
-
-    def scan(self, *args):
-        self._count('scan')
-
-    def sonar(self, *args):
-        self._count('sonar')
-
-    def log(self, level, message):
-        pass
-
-
 def measure(round_trip_s: float, seconds: float) -> dict:
     """Latency percentiles (ms) and achieved rates (Hz) with round_trip_s between the bridge and the robot."""
     fake = InProcessFakeNaoqi(round_trip_s=round_trip_s)
-    listener = CountingListener()
+    listener = Recorder()
     connection = ConnectionSettings('127.0.0.1', fake.port, connect_timeout_s=10.0, call_timeout_s=2.0)
     link = RobotLink(LinkConfig(connection=connection, command_timeout_s=1.0), listener)
     try:
         link.connect()
         link.start()
         time.sleep(0.5)
-        with listener.lock:
-            start_counts = dict(listener.counts)
+        start_counts = {kind: listener.count(kind) for kind in KINDS}
         started = time.monotonic()
         sent = []
         index = 0
@@ -85,8 +59,7 @@ def measure(round_trip_s: float, seconds: float) -> dict:
             link.command(0.05 + 0.001 * (index % 50), 0.0, 0.0)
             time.sleep(1.0 / COMMAND_RATE_HZ)
         elapsed = time.monotonic() - started
-        with listener.lock:
-            rates = {kind: (listener.counts[kind] - start_counts[kind]) / elapsed for kind in KINDS}
+        rates = {kind: (listener.count(kind) - start_counts[kind]) / elapsed for kind in KINDS}
         moves = sorted(call[0] for call in fake.nao.call_log() if call[1] == 'ALMotion.move' and call[0] >= started)
         # each command's latency: the first move the robot got after it was handed over
         positions = np.searchsorted(moves, sent)

@@ -1,8 +1,22 @@
-"""What the link tests share: a recording listener and a polling wait."""
+"""What the bridge tests share: a recording listener, a polling wait, call names and beam indices."""
 import threading
 import time
 
 import numpy as np
+
+from nao_foql_sim.laser import LaserSpec
+
+SPEC = LaserSpec()
+
+
+def names_of(calls):
+    """The 'Service.method' names of a fake NAOqi's call log entries."""
+    return [call[1] for call in calls]
+
+
+def beam_of(bearing, spec=SPEC):
+    """The index of the beam a bearing (rad, base_link) rounds to in the simulator's scan geometry."""
+    return round((bearing - spec.angle_min) / spec.angle_increment)
 
 
 class Recorder:

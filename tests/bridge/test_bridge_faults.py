@@ -14,25 +14,15 @@ import numpy as np
 import pytest
 
 from fake_naoqi import InProcessFakeNaoqi
-from link_helpers import Recorder, wait_for
-from nao_foql_sim.laser import LaserSpec
+from link_helpers import SPEC, Recorder, beam_of, names_of, wait_for
 from nao_foql_sim.naoqi_client import NaoqiError
 from nao_foql_sim.naoqi_link import HEARTBEAT_KEY
 
-SPEC = LaserSpec()
 PAPER_CYLINDER_BEARING = math.atan2(-0.01, 0.595)   # paper_two_obstacles.yaml, from the start pose
-
-
-def names_of(calls):
-    return [call[1] for call in calls]
 
 
 def calls_since(fake, since):
     return [call for call in fake.nao.call_log() if call[0] > since]
-
-
-def beam_of(bearing):
-    return int(round((bearing - SPEC.angle_min) / SPEC.angle_increment))
 
 
 @pytest.fixture

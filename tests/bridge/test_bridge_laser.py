@@ -6,6 +6,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from fake_naoqi import FakeNao
+from link_helpers import beam_of
 from nao_foql_sim.laser import LaserSpec
 from nao_foql_sim.naoqi_laser import (
     URG_OPENING_RAD, URG_STEP_RAD, detecting_length_mm, laser_head_ranges, requested_opening)
@@ -17,10 +18,6 @@ WIDE = (-2.2, 2.2)
 
 def row(length_mm, angle):
     return [length_mm, angle, length_mm * math.cos(angle), length_mm * math.sin(angle)]
-
-
-def beam_of(angle):
-    return round((angle - SPEC.angle_min) / SPEC.angle_increment)
 
 
 def test_a_return_lands_on_the_beam_its_bearing_rounds_to_and_the_rest_is_unknown():

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from fake_naoqi import DEFAULT_WORLD_OFFSET, InProcessFakeNaoqi
-from link_helpers import Recorder, wait_for
+from link_helpers import Recorder, names_of, wait_for
 from nao_foql_sim.laser import LaserSpec
 from nao_foql_sim.naoqi_client import ConnectionSettings, NaoqiError, NaoqiUnreachable
 from nao_foql_sim.naoqi_link import Backoff, LinkConfig, RobotLink, pose_in_origin_frame
@@ -27,10 +27,6 @@ def running(fake_robot, make_link):
     link.connect()
     link.start()
     return fake_robot, link, recorder
-
-
-def names_of(calls):
-    return [call[1] for call in calls]
 
 
 def test_start_up_stops_wakes_stands_and_switches_the_sensors_on(fake_robot, make_link):

@@ -233,3 +233,18 @@ def test_a_rested_robot_holds_commands_until_nao_wake_up_is_called(ros_graph, fa
     ros_graph.spin_until(lambda: any(c[0] > rested_at for c in fake_naoqi_process.calls('ALMotion.move')), 10.0,
                          'a move once awake')
     ros_graph.node.destroy_timer(sender)
+
+
+def test_a_wake_up_that_cannot_be_done_is_answered_and_the_bridge_goes_on(ros_graph, tmp_path):
+    fake = start_fake_naoqi(tmp_path)
+    try:
+        bridge = start_bridge(ros_graph, fake.port, 'reconnect_initial_s:=5.0', 'reconnect_max_s:=5.0')
+        wait_for_log(ros_graph, bridge, 'connected to NAOqi')
+        fake.kill()
+        wait_for_log(ros_graph, bridge, 'lost the link')
+        response = ros_graph.call(Trigger, '/nao/wake_up', Trigger.Request(), timeout=60.0)
+        assert not response.success and 'no link to NAOqi' in response.message
+        wait_for_log(ros_graph, bridge, '/nao/wake_up: no link to NAOqi')
+        assert bridge.popen.poll() is None   # a refused wake-up is an answer, not a crash
+    finally:
+        fake.stop()

@@ -108,7 +108,8 @@ PARAMETERS = (
     Spec('sonar_rate_hz', field_default(LinkConfig, 'sonar_rate_hz'), 'sonar rate (> 0)', low=0.0, high=100.0),
 )
 LINK_FIELDS = ('command_timeout_s', 'odom_rate_hz', 'joint_states_rate_hz', 'sonar_rate_hz', 'scan_source',
-               'missing_beam_value', 'heartbeat_rate_hz', 'publish_sonar', 'wake_up_on_start', 'start_posture', 'posture_speed', 'max_step_gait',
+               'missing_beam_value', 'heartbeat_rate_hz', 'publish_sonar', 'wake_up_on_start', 'start_posture',
+               'posture_speed', 'max_step_gait',
                'odom_use_sensors', 'shutdown_posture', 'rest_on_shutdown', 'reconnect_initial_s', 'reconnect_max_s')
 
 
@@ -168,8 +169,7 @@ class NaoBridgeNode(Node):
         settings = self.config.connection
         self.get_logger().info('/nao/wake_up called: waking the robot and standing it up')
         response.success, response.message = self.link.wake_up(3 * settings.motion_timeout_s + settings.call_timeout_s)
-        (self.get_logger().info if response.success else self.get_logger().warning)(
-            f'/nao/wake_up: {response.message}')
+        self.log('info' if response.success else 'warn', f'/nao/wake_up: {response.message}')
         return response
 
     def check_link(self):

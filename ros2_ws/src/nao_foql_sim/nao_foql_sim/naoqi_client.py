@@ -12,7 +12,7 @@ ALMemory/ALLaser/ALSonar.java, NAOqi 2.1) and used by the ROS driver
 ALMotion.wakeUp(), rest(), moveInit(), move(x, y, theta, moveConfig) in m/s
 and rad/s in FRAME_ROBOT, stopMove(), setAngles(names, angles, speed),
 getPosition(name, space, useSensors) -> [x, y, z, wx, wy, wz] (space 1 =
-FRAME_WORLD), getRobotVelocity() -> [vx, vy, wz], getMoveConfig(name) ->
+FRAME_WORLD), getMoveConfig(name) ->
 [[key, value], ...], robotIsWakeUp(), getBodyNames("Body"),
 getAngles("Body", useSensors); ALRobotPosture.goToPosture(name, speed) -> bool;
 ALMemory.getData(key), getListData(keys), insertData(key, value);
@@ -273,9 +273,6 @@ class NaoRobot:
         args = (float(vx), float(vy), float(wz)) + ((move_config,) if move_config else ())
         return self.start('ALMotion', 'move', *args, on_done=on_done)
 
-    def move(self, vx: float, vy: float, wz: float, move_config: list | None = None) -> None:
-        self.start_move(vx, vy, wz, move_config).result()
-
     def start_stop_move(self, on_done=None) -> Call:
         """stopMove blocks on the robot until the walk has finished its steps (about a second)."""
         return self.start('ALMotion', 'stopMove', motion=True, on_done=on_done)
@@ -285,7 +282,7 @@ class NaoRobot:
 
     def is_awake(self) -> bool:
         """ALMotion.robotIsWakeUp: false once rested (chest button, rest(), the fall manager after a fall)."""
-        return bool(self._call('ALMotion', 'robotIsWakeUp'))
+        return bool(self.start_is_awake().result())
 
     def step_maxima(self) -> dict:
         return step_maxima(self._call('ALMotion', 'getMoveConfig', 'Max'))
@@ -299,7 +296,7 @@ class NaoRobot:
         getRobotPosition would be the feet's average, which moves a step at a
         time; naoqi_driver's odometry uses this call too.
         """
-        return list(self._call('ALMotion', 'getPosition', 'Torso', FRAME_WORLD, bool(use_sensors)))
+        return list(self.start_torso_pose(use_sensors).result())
 
     def start_torso_pose(self, use_sensors: bool, on_done=None) -> Call:
         return self.start('ALMotion', 'getPosition', 'Torso', FRAME_WORLD, bool(use_sensors), on_done=on_done)
@@ -318,11 +315,12 @@ class NaoRobot:
         """ALMemory.insertData: how the bridge's heartbeat reaches a watchdog running on the robot."""
         return self.start('ALMemory', 'insertData', key, value, on_done=on_done)
 
+    # ALMemory, the laser head and the sonars
     def memory_value(self, key: str):
         return self._call('ALMemory', 'getData', key)
 
     def memory_values(self, keys) -> list:
-        return list(self._call('ALMemory', 'getListData', list(keys)))
+        return list(self.start_memory_values(keys).result())
 
     def start_memory_values(self, keys, on_done=None) -> Call:
         return self.start('ALMemory', 'getListData', list(keys), on_done=on_done)

@@ -251,8 +251,7 @@ class RobotLink:
         self._backoff = Backoff(config.reconnect_initial_s, config.reconnect_max_s)
         self._retry_at = 0.0
         self._robot = None
-        self._started = False          # the first connection (with its wake-up) has been made
-        self._origin = None
+        self._origin = None            # set by the first successful connection (with its wake-up)
         self._joint_order = None
         self._body_joint_count = 0
         self._laser_opening = None
@@ -290,11 +289,6 @@ class RobotLink:
     @property
     def connected(self) -> bool:
         return self._robot is not None
-
-    @property
-    def limits(self) -> WalkLimits:
-        """The walking limits in force: the configured ones within what the robot's step maxima allow."""
-        return self._limits
 
     def connect(self) -> None:
         """First connection and start-up, in the caller's thread; NaoqiError (NaoqiUnreachable) if it fails."""
@@ -373,7 +367,7 @@ class RobotLink:
         """Connect; the first time also wake the robot (wake_up_on_start) and check the laser head."""
         config = self.config
         robot = NaoRobot(self._connect(config.connection), config.connection, self._clock)
-        first = not self._started
+        first = self._origin is None
         try:
             robot.stop_move()
             if first and config.wake_up_on_start:
@@ -402,9 +396,7 @@ class RobotLink:
                     faults['scan'] = str(error)
             if config.publish_sonar:
                 robot.subscribe_sonar(SONAR_SUBSCRIBER)
-            torso = robot.torso_pose(config.odom_use_sensors)
-            if self._origin is None:
-                self._origin = self._planar(torso)
+            torso = self._planar(robot.torso_pose(config.odom_use_sensors))
             awake = robot.is_awake()
         except SensorFault as error:
             robot.close()
@@ -412,7 +404,9 @@ class RobotLink:
         except BaseException:
             robot.close()
             raise
-        self._robot, self._started = robot, True
+        self._robot = robot
+        if first:
+            self._origin = torso
         self._walking, self._motion_call = False, None
         self._torso_history.clear()
         self._last_return_at = self._clock()
@@ -515,6 +509,7 @@ class RobotLink:
         if sensor not in self._faults:
             self._listener.log('error', f'sensor fault: {sensor}: {reason}; {sensor} is not published, the walk is '
                                         f'stopped and commands are held until it reads again')
+            self._wake.set()   # round the loop at once: _forward_command stops the walk
         self._faults[sensor] = reason
 
     def _clear_fault(self, sensor: str) -> None:
@@ -564,7 +559,6 @@ class RobotLink:
                 self._forward_command()
                 self._start_due()
                 self._finish_answered()
-                self._forward_command()
             except NaoqiError as error:
                 self._lose(error)
                 continue
@@ -625,8 +619,7 @@ class RobotLink:
             except (NaoqiRemoteError, SensorFault) as error:
                 self._fault(task.sensor, str(error))
             else:
-                if task.sensor != 'scan':   # the scan clears its fault itself: an empty scan is not a good one
-                    self._clear_fault(task.sensor)
+                self._clear_fault(task.sensor)
 
     def _settle_motion_call(self, wait: bool) -> bool:
         """True when no move/stopMove is in flight (its failure raises: the link is lost)."""
@@ -735,7 +728,6 @@ class RobotLink:
             self._last_return_at = call.acquired_at
         elif call.acquired_at - self._last_return_at >= LASER_QUIET_S:
             raise SensorFault(f'no return from the laser head for {LASER_QUIET_S:g} s (only padding rows)')
-        self._clear_fault('scan')
         self._listener.scan(ranges, call.acquired_at)
 
     def _start_sonar(self, on_done):
