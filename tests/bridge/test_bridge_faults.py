@@ -75,7 +75,7 @@ def test_a_reconnection_stops_and_resubscribes_but_does_not_wake_or_stand_the_ro
     after = names_of(calls_since(fake, dropped_at))
     assert after[0] == 'ALMotion.stopMove'
     assert 'ALMotion.wakeUp' not in after and 'ALRobotPosture.goToPosture' not in after
-    assert 'ALMotion.moveInit' not in after
+    assert 'ALMotion.moveInit' not in after and 'ALMotion.setAngles' not in after   # nothing moves, not the head
     assert {'ALLaser.laserON', 'ALSonar.subscribe'} <= set(after)
 
 

@@ -370,9 +370,10 @@ class RobotLink:
         first = self._origin is None
         try:
             robot.stop_move()
-            if first and config.wake_up_on_start:
-                self._stand_up(robot)
-            robot.center_head()
+            if first:   # a reconnection moves nothing: it stops the walk and switches the sensors on
+                if config.wake_up_on_start:
+                    self._stand_up(robot)
+                robot.center_head()
             body_names = robot.body_names()
             self._joint_order = self._joint_order_of(body_names)
             self._body_joint_count = len(body_names)
