@@ -289,3 +289,52 @@ def test_a_silent_obstacle_monitor_holds_the_robot(controller, ros_graph):
     ros_graph.spin_until(lambda: 'the obstacle monitor has checked no scan' in controller.log(), 10.0, 'why')
     controller.monitor_checks = True
     controller.wait_for_command(forward, 'walking again once scans are checked')
+
+
+def test_a_tick_that_keeps_waiting_stands_the_robot_instead_of_falling_silent(ros_graph):
+    """The simulator's clock runs on without commands (its lockstep gave up after a stall) and every pose arrives
+    0.25 s old: no tick ever has a fresh pose, yet poses keep coming, so neither pose_timeout nor the monitor's
+    silence fires. The controller must not fall silent (nothing would hold the clock again: a stall for good, seen
+    in CI); after pose_timeout of waiting it commands zero, says why, and walks again on a fresh pose."""
+    import time
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+    clock = ros_graph.node.create_publisher(Clock, '/clock', 10)
+    controller = Controller(ros_graph, '--ros-args', '-p', 'use_sim_time:=true')
+    ros_graph.spin_until(lambda: clock.get_subscription_count() > 0, 30.0, 'the controller on /clock')
+    ros_graph.node.destroy_timer(controller.pose_timer)
+
+    def at(t):
+        return Time(sec=int(t), nanosec=int(round((t % 1) * 1e9)))
+
+    def tick(t, pose_age):
+        """One 10 Hz step of a free-running clock, paced at real time, and the pose FastSLAM sends then."""
+        clock.publish(Clock(clock=at(t)))
+        msg = PoseWithCovarianceStamped()
+        msg.header.frame_id = 'map'
+        msg.header.stamp = at(t - pose_age)
+        msg.pose.pose.orientation.w = 1.0
+        controller.poses.publish(msg)
+        controller.checks.publish(Header(stamp=msg.header.stamp, frame_id='map'))
+        paced = time.monotonic() + 0.1
+        while time.monotonic() < paced:
+            ros_graph.executor.spin_once(timeout_sec=0.02)
+
+    def tick_until(condition, pose_age, t, what):
+        start = t
+        while not condition():
+            t = round(t + 0.1, 6)
+            tick(t, pose_age)
+            assert t - start < 10.0, f'{what} within 10 s of clock\n{controller.log()}'
+        return t
+
+    goal = controller.send_goal(2.0, 0.0)
+    goal.header.stamp = at(10.0)
+    controller.goals.publish(goal)
+    t = tick_until(lambda: any(forward(c) for c in controller.commands), 0.0, 10.0, 'walking on fresh poses')
+    controller.commands.clear()
+    t = round(t + 0.2, 6)  # so that the first pose 0.25 s old is still newer than the last fresh one
+    t = tick_until(lambda: controller.commands, 0.25, t, 'a command while every pose is 0.25 s old')
+    assert all(is_zero(c) for c in controller.commands), 'walked on a pose older than fresh_pose_age_s'
+    ros_graph.spin_until(lambda: 'poses arrive too old' in controller.log(), 10.0, 'the reason, logged')
+    tick_until(lambda: any(forward(c) for c in controller.commands), 0.0, t, 'walking again on fresh poses')

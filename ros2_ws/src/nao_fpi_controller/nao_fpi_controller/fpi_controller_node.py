@@ -23,6 +23,11 @@ monitor silent for `pose_timeout` stops the robot. The simulator runs in
 lockstep with the commands, so this also holds the simulated world to the
 pace of perception: as fast as possible (real-time factor 0), FastSLAM dropped
 scans (0.11 m RMSE) and the monitor's first alert came 0.3 m late without it.
+Ticks that keep waiting for longer than `pose_timeout` (poses keep coming,
+each too old or unchecked) command zero: after a stall the simulator's clock
+runs free until the next command, and a controller waiting in silence for a
+pose fresh on that clock left it free for good (the likely cause of a CI
+failure: after a 3 s stall the robot stood for 40 s without a command).
 """
 import math
 import signal
@@ -145,6 +150,7 @@ class FpiControllerNode(Node):
         self.unreachable = False    # the planner gave up on the goal in force: stand until a new goal
         self.awaiting_plan = False  # an obstacle alert was raised and its path has not arrived yet
         self.tick_waiting = False   # a control tick waits for a fresh pose, or for the monitor to check it
+        self.waiting_since = None   # when the ticks began to wait: past pose_timeout the robot is stood
         self.checked_stamp = None   # the newest scan stamp the obstacle monitor has checked
         self.early = {}             # the newest alert and path not (yet) for the goal in force: they may
                                     # overtake /foql/goal on the way here, so they are looked at again
@@ -286,7 +292,18 @@ class FpiControllerNode(Node):
         self.tick_waiting = age <= timeout and not silent and (
             age > Duration(seconds=self.settings.fresh_pose_age_s) or unchecked)
         if self.tick_waiting:
+            if self.waiting_since is None or now < self.waiting_since:  # (or the clock went back)
+                self.waiting_since = now
+            if now - self.waiting_since > timeout:
+                self.get_logger().warn(
+                    f'no fresh, checked pose for {self.settings.pose_timeout_s:.2f} s: poses arrive too old or '
+                    f'unchecked (this one {age.nanoseconds * 1e-9:.2f} s old, '
+                    f'{"not checked yet" if unchecked else "checked"}; fresh_pose_age_s = '
+                    f'{self.settings.fresh_pose_age_s:.2f} s): zero velocity until one is fresh',
+                    throttle_duration_sec=2.0)
+                self.cmd_publisher.publish(stop)
             return  # the next pose, or the monitor's check of this one, runs this tick
+        self.waiting_since = None
         if age > timeout:
             self.get_logger().warn(f'/slam/pose is stale ({age.nanoseconds * 1e-9:.2f} s > '
                                    f'{self.settings.pose_timeout_s:.2f} s): zero velocity',
