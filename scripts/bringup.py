@@ -44,7 +44,8 @@ from process_guard import die_with_parent  # noqa: E402
 from nao_foql_sim.scenario import ScenarioError, load_scenario  # noqa: E402
 
 SRC = REPO_ROOT / 'ros2_ws' / 'src'
-ALGORITHMS = ('traditional', 'optimized', 'foql')
+ALGORITHMS = ('traditional', 'optimized', 'foql', 'foql_plus', 'astar')
+"""nao_foql_planner.planning.PLANNERS, spelled out so that bringup starts without numba (a test checks they agree)."""
 
 
 class NodeSpec:
@@ -144,7 +145,7 @@ class NodeProcess:
 def parse_args(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--scenario', default='paper_two_obstacles', help='shipped scenario name or YAML path')
-    parser.add_argument('--algorithm', choices=ALGORITHMS, help='learner of foql_planner (default: its params file)')
+    parser.add_argument('--algorithm', choices=ALGORITHMS, help='learner of foql_planner, or its exact baseline astar (default: its params file)')
     parser.add_argument('--seed', type=int, help='seed of the simulator noise and of the learner')
     parser.add_argument('--gui', action='store_true', help='open the pybullet window')
     parser.add_argument('--robot', choices=sorted(ROBOT_NODE), default='sim', help='simulator or a real NAO')

@@ -1,4 +1,5 @@
-"""Reproduce the paper's simulation (section 4): traditional Q-learning, optimized Q-learning and FOQL on one board.
+"""Reproduce the paper's simulation (section 4): traditional Q-learning, optimized Q-learning and FOQL on one board,
+beside foql_plus (the learner beyond the paper) and the exact baseline astar (the reference row).
 
 The robot walks the scenario's straight course from the start towards the goal, 0.01 m per laser scan (NAO at
 0.1 m/s with the 10 Hz laser), until d_ro, the nearest laser return, is within the trigger distance (0.35 m).
@@ -11,7 +12,13 @@ Obstacle points (--points):
            would use (the far sides of the obstacles are not seen). The laser is taken at base_link.
   outline  the full outline of every obstacle within --obstacle-range: the true danger area.
 
+Generated boards (--boards random:N): instead of the scenario, the N seeded problems of
+nao_foql_planner.boards (1 to 5 discs, boxes, walls and L shapes on a 2.5-4 m course, their whole outlines as
+obstacle points), each learner with --seeds seeds on every board; the JSON gives per learner the episodes to
+an optimal path of every (board, seed) run and the fraction optimal by each checkpoint.
+
 Example: python scripts/compare_learners.py --seeds 200 --json out.json --plot docs/img/planner
+         python scripts/compare_learners.py --boards random:100 --seeds 1 --episodes 60 --checkpoints 15,25
 
 bench_planner() is the `planner` section of scripts/bench.py.
 """
@@ -26,13 +33,15 @@ from pathlib import Path
 
 import numpy as np
 
+from nao_foql_planner.boards import random_problem
 from nao_foql_planner.checkerboard import build_board
-from nao_foql_planner.comparison import summarise
+from nao_foql_planner.comparison import summarise, summarise_boards
 from nao_foql_planner.config import PlannerConfig
+from nao_foql_planner.exact import astar_path
 from nao_foql_planner.fis import PAPER_FIS
 from nao_foql_planner.learner import ALGORITHMS, run_seeds
-from nao_foql_planner.planning import plan
-from nao_foql_planner.plots import (plot_fis_surface, plot_memberships, plot_path_steps, plot_paths,
+from nao_foql_planner.planning import EXACT, plan
+from nao_foql_planner.plots import (plot_fis_surface, plot_memberships, plot_optimal_by, plot_path_steps, plot_paths,
                                     plot_tentative_steps)
 from nao_foql_planner.referee import optimal_steps
 from nao_foql_sim.scenario import Scenario, load_scenario
@@ -125,6 +134,7 @@ class ProgressBar:
 
 
 def format_table(summary: dict, checkpoints: tuple[int, ...]) -> str:
+    """The comparison on one board, a row per learner and the reference row astar (no episodes: its path)."""
     header = ['algorithm', 'median N*', 'IQR N*', 'never'] + [f'{title}@{n}' for n in checkpoints
                                                                 for title in ('reach', 'optimal', 'path', 'tentative')]
     rows = [header]
@@ -136,7 +146,28 @@ def format_table(summary: dict, checkpoints: tuple[int, ...]) -> str:
             row += [f'{block["reach_fraction"][key]:.2f}', f'{block["optimal_fraction"][key]:.2f}',
                     _cell(block['path_steps_mean'][key], '.1f'), f'{block["tentative_steps_mean"][key]:.1f}']
         rows.append(row)
-    widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
+    reference = summary['reference']
+    rows.append([EXACT, '0', '0-0', '0/1'] + ['1.00', '1.00', f'{reference["path_steps"]:.1f}', '0.0'] * len(checkpoints))
+    return _aligned(rows)
+
+
+def format_boards_table(summary: dict, checkpoints: tuple[int, ...]) -> str:
+    """The comparison over generated boards, a row per learner."""
+    header = ['algorithm', 'median N*', 'IQR N*', 'never'] + [f'{title}@{n}' for n in checkpoints
+                                                                for title in ('optimal by', 'tentative')]
+    rows = [header]
+    for name, block in summary['algorithms'].items():
+        never = sum(value is None for value in block['episodes_to_optimal'])
+        row = [name, _cell(block['median']), '-'.join(_cell(v) for v in block['iqr']),
+               f'{never}/{len(block["episodes_to_optimal"])}']
+        for n in checkpoints:
+            row += [f'{block["optimal_by"][str(n)]:.2f}', f'{block["tentative_steps_mean"][str(n)]:.1f}']
+        rows.append(row)
+    return _aligned(rows)
+
+
+def _aligned(rows: list[list[str]]) -> str:
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
     return '\n'.join('  '.join(cell.rjust(width) for cell, width in zip(row, widths)) for row in rows)
 
 
@@ -144,10 +175,64 @@ def _cell(value, spec: str = '.0f') -> str:
     return 'never' if value is None else format(value, spec)
 
 
+def reference_row(board) -> dict:
+    """The exact baseline on the board: its path length and how long A* takes."""
+    began = time.perf_counter()
+    states = astar_path(board)
+    return {'algorithm': EXACT, 'path_steps': None if states is None else len(states) - 1,
+            'plan_ms': (time.perf_counter() - began) * 1e3}
+
+
+def parse_boards(text: str) -> int:
+    """--boards random:N -> N."""
+    kind, _, count = text.partition(':')
+    if kind != 'random' or not count.isdigit() or int(count) < 1:
+        raise argparse.ArgumentTypeError(f'expected random:N with N >= 1, got {text!r}')
+    return int(count)
+
+
+def write_json(path: Path, summary: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(summary, indent=1)
+    path.write_text(re.sub(r'\[\s+([^\[\]{}]*?)\s+\]', lambda m: '[' + ' '.join(m.group(1).split()) + ']', text))
+
+
+def compare_on_boards(args, algorithms: list[str], checkpoints: tuple[int, ...], config: PlannerConfig) -> int:
+    """--boards random:N: every learner with every seed on each generated board."""
+    bar = ProgressBar(len(algorithms) * args.seeds * args.boards)
+    runs = {name: [] for name in algorithms}
+    boards = []
+    for index in range(args.boards):
+        points, robot, goal = random_problem(index, config)
+        board = build_board(points, robot, goal, config)
+        optimum = optimal_steps(board)
+        reference = reference_row(board)
+        assert reference['path_steps'] == optimum, f'board {index}: astar {reference["path_steps"]}, referee {optimum}'
+        boards.append({'seed': index, 'states': board.n_states, 'danger_states': int(board.danger.sum()),
+                       'optimal_steps': optimum, 'astar_plan_ms': round(reference['plan_ms'], 3)})
+        for name in algorithms:
+            runs[name].append((run_seeds(board, name, range(args.seeds), args.episodes,
+                                         progress=lambda _done, name=name: bar.advance(name)), optimum))
+    summary = {'boards': f'random:{args.boards}', 'seeds': args.seeds, 'episodes': args.episodes,
+               'algorithms': {name: summarise_boards(board_runs, checkpoints) for name, board_runs in runs.items()},
+               'board_list': boards,
+               'config': {name: getattr(config, name) for name in PlannerConfig.parameter_names()}}
+    print(format_boards_table(summary, checkpoints))
+    if args.json:
+        write_json(args.json, summary)
+    if args.plot:
+        plot_optimal_by({name: block['episodes_to_optimal'] for name, block in summary['algorithms'].items()},
+                        args.episodes, f'{args.boards} generated boards x {args.seeds} seeds',
+                        args.plot / 'boards_optimal_by.png')
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--scenario', default='paper_two_obstacles', help='shipped scenario name or YAML path')
-    parser.add_argument('--seeds', type=int, default=200, help='number of seeds (0 .. seeds-1)')
+    parser.add_argument('--boards', type=parse_boards, metavar='random:N',
+                        help='the N generated boards of nao_foql_planner.boards instead of the scenario')
+    parser.add_argument('--seeds', type=int, default=200, help='number of seeds (0 .. seeds-1), per board')
     parser.add_argument('--episodes', type=int, default=150)
     parser.add_argument('--algorithms', default=','.join(ALGORITHMS), help='comma-separated subset of ' + ','.join(ALGORITHMS))
     parser.add_argument('--checkpoints', default='65,95', help='episode counts N to report (the paper: 65 and 95)')
@@ -167,6 +252,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.seeds < 1 or args.episodes < 1 or any(not 1 <= n <= args.episodes for n in checkpoints):
         parser.error('--seeds and --episodes must be >= 1 and every checkpoint within 1..episodes')
     config = PlannerConfig(**parse_overrides(args.set))
+    if args.boards:
+        return compare_on_boards(args, algorithms, checkpoints, config)
     scenario = load_scenario(args.scenario)
     problem = avoidance_problem(scenario, args.trigger_distance, args.points, args.obstacle_range)
     if problem is None:
@@ -194,6 +281,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = {
         'scenario': scenario.name, 'optimal_steps': optimum, 'seeds': args.seeds, 'episodes': args.episodes,
         'algorithms': {name: summarise(run, optimum, checkpoints) for name, run in runs.items()},
+        'reference': reference_row(board),
         'points': args.points, 'trigger_xy': robot.round(4).tolist(), 'd_ro': round(d_ro, 4),
         'board': {'size_m': [round(v, 3) for v in board.size_m], 'states': board.n_states,
                   'danger_states': int(board.danger.sum()),
@@ -203,9 +291,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     print(format_table(summary, checkpoints))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        text = json.dumps(summary, indent=1)
-        args.json.write_text(re.sub(r'\[\s+([^\[\]{}]*?)\s+\]', lambda m: '[' + ' '.join(m.group(1).split()) + ']', text))
+        write_json(args.json, summary)
     if args.plot:
         plot_memberships(PAPER_FIS, args.plot / 'fig4_memberships.png')
         plot_fis_surface(PAPER_FIS, args.plot / 'fig5_fis_surface.png')
@@ -215,6 +301,8 @@ def main(argv: list[str] | None = None) -> int:
                        args.plot / f'paths_N{n}.png')
         plot_path_steps(runs, optimum, args.plot / 'fig9a_path_steps.png')
         plot_tentative_steps(runs, args.plot / 'fig9b_tentative_steps.png')
+        plot_optimal_by({name: summary['algorithms'][name]['episodes_to_optimal'] for name in algorithms},
+                        args.episodes, f'{scenario.name}: {args.seeds} seeds', args.plot / 'optimal_by.png')
     return 0
 
 

@@ -31,10 +31,10 @@ from venv_bootstrap import ensure_venv
 
 ensure_venv()
 
+from nao_foql_planner.planning import PLANNERS as ALGORITHMS  # noqa: E402
 from nao_foql_sim.scenario import load_scenario, shipped_scenarios  # noqa: E402
 
 BRINGUP = Path(__file__).resolve().parent / 'bringup.py'
-ALGORITHMS = ('traditional', 'optimized', 'foql')
 FACTORS = (1.0, 0.0)
 EXPECTED_EXIT = {'reached': 0, 'unreachable': 3}
 MAP_UPDATE_LINE = re.compile(r'map updates: \d+, p50 ([\d.]+) ms, p99 ([\d.]+) ms')

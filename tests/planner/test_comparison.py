@@ -49,16 +49,33 @@ def test_compare_learners_end_to_end(compare_learners, tmp_path, capsys):
     result = json.loads(out.read_text())
     assert result['scenario'] == 'paper_two_obstacles' and result['optimal_steps'] == 21
     assert result['seeds'] == 3 and result['episodes'] == 30
-    assert set(result['algorithms']) == {'traditional', 'optimized', 'foql'}
+    assert set(result['algorithms']) == {'traditional', 'optimized', 'foql', 'foql_plus'}
+    assert result['reference']['algorithm'] == 'astar' and result['reference']['path_steps'] == 21
+    assert result['algorithms']['foql_plus']['optimal_fraction'] == {'10': 1.0, '30': 1.0}
     foql = result['algorithms']['foql']
     assert len(foql['episodes_to_optimal']) == 3
     assert set(foql['reach_fraction']) == {'10', '30'}
     assert result['board']['size_m'] == [1.2, 1.5]
     names = {path.name for path in figures.iterdir()}
     assert names == {'fig4_memberships.png', 'fig5_fis_surface.png', 'paths_N10.png', 'paths_N30.png',
-                     'fig9a_path_steps.png', 'fig9b_tentative_steps.png'}
+                     'fig9a_path_steps.png', 'fig9b_tentative_steps.png', 'optimal_by.png'}
     table = capsys.readouterr().out
-    assert 'foql' in table and 'reach@30' in table
+    assert 'foql' in table and 'reach@30' in table and 'astar' in table.splitlines()[-1]
+
+
+def test_compare_learners_on_generated_boards(compare_learners, tmp_path, capsys):
+    out = tmp_path / 'boards.json'
+    code = compare_learners.main(['--boards', 'random:3', '--seeds', '2', '--episodes', '30', '--checkpoints',
+                                  '25,30', '--algorithms', 'foql,foql_plus', '--json', str(out), '--plot',
+                                  str(tmp_path)])
+    result = json.loads(out.read_text())
+    assert code == 0 and result['boards'] == 'random:3' and len(result['board_list']) == 3
+    plus = result['algorithms']['foql_plus']
+    assert len(plus['episodes_to_optimal']) == 6 and plus['optimal_by']['25'] == 1.0
+    assert (tmp_path / 'boards_optimal_by.png').exists()
+    assert 'optimal by@25' in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        compare_learners.main(['--boards', 'drawn:3'])
 
 
 def test_compare_learners_options(compare_learners, tmp_path):

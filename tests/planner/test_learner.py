@@ -129,6 +129,10 @@ def test_q_converges_to_the_exact_values(algorithm, collision):
     for state in path.states[:-1]:
         assert q[state].max() == pytest.approx(target_q[state].max(), abs=1e-9)
     states = reachable_pairs(board)
+    if ALGORITHMS[algorithm].initialisation == 'optimistic':
+        # It explores only the moves that could lie on a shorter path: the others keep their upper bound.
+        assert np.all(q[states] >= target_q[states] - 1e-9)
+        return
     if ALGORITHMS[algorithm].selection == 'boltzmann':
         board = small_board(collision=collision, k=1.01)
         learner = QLearner(board, algorithm, seed=1)
@@ -177,5 +181,49 @@ def test_bad_learner_arguments():
     with pytest.raises(ValueError, match='keep_paths_at'):
         run_seeds(board, 'foql', [0], 5, keep_paths_at=[6])
     with pytest.raises(ValueError, match='selection'):
-        action_probabilities(np.zeros(4), 'greedy', 2.0)
+        action_probabilities(np.zeros(4), 'softmax', 2.0)
     assert math.isclose(action_probabilities(np.zeros(4), 'boltzmann', 2.0).sum(), 1.0)
+
+
+# --- foql_plus, the learner beyond the paper ---------------------------------------------------------------
+
+def test_foql_plus_starts_optimistic_an_upper_bound_of_every_true_q(paper_board):
+    """Q0 = target_reward * gamma^manhattan (+ FIS / 1000) >= Q* for every available move; moves into the
+    danger area start at danger_q (Eq. 7 read per move)."""
+    q0, target_q = initial_q(paper_board, 'optimistic'), exact_q(paper_board)
+    valid = paper_board.valid
+    assert np.all(q0[valid] >= target_q[valid] - 1e-9)
+    assert np.all(q0[paper_board.collides] == paper_board.config.danger_q)
+    ahead = paper_board.reaches  # a move onto the target is worth exactly target_reward, plus the FIS tie-break
+    assert np.all(np.abs(q0[ahead] - paper_board.config.target_reward) <= 10 * 1e-3 + 1e-9)
+
+
+def test_foql_plus_learns_its_path_it_does_not_start_with_it(paper_board):
+    """Before any episode its greedy path is not the optimal one (the optimism ignores the obstacles); after
+    its episodes it is, and every move it made satisfies Eq. 4 on what it learned (the replay's fixed point)."""
+    assert not greedy_path(initial_q(paper_board, 'optimistic'), paper_board).reached
+    learner = QLearner(paper_board, 'foql_plus', seed=0)
+    for _ in range(15):
+        learner.run_episode()
+    path = learner.greedy_path()
+    assert path.reached and path.steps == optimal_steps(paper_board)
+    q, tried, board = learner.q, learner.tried, paper_board
+    backed_up = np.where(board.terminal, board.reward, board.reward + board.config.gamma * q.max(axis=1)[board.next_state])
+    assert np.allclose(q[tried], backed_up[tried], atol=1e-6)
+    assert 0 < tried.sum() < board.valid.sum()  # it learned from moves it made, not from the whole table
+
+
+def test_foql_plus_is_optimal_by_15_episodes_on_the_paper_board(paper_board):
+    runs = run_seeds(paper_board, 'foql_plus', range(20), 40)
+    first = episodes_to_optimal(runs.path_steps, optimal_steps(paper_board))
+    assert all(n is not None and n <= 15 for n in first), first
+
+
+def test_foql_plus_is_optimal_by_25_episodes_on_generated_boards():
+    from nao_foql_planner.boards import random_problem
+    from nao_foql_planner.checkerboard import build_board
+    for seed in range(12):
+        board = build_board(*random_problem(seed))
+        runs = run_seeds(board, 'foql_plus', [seed], 40)
+        first = episodes_to_optimal(runs.path_steps, optimal_steps(board))[0]
+        assert first is not None and first <= 25, (seed, first)

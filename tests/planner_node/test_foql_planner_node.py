@@ -114,9 +114,10 @@ def planner(ros_graph):
     return Planner(ros_graph)
 
 
-@pytest.mark.parametrize('algorithm', ['traditional', 'optimized', 'foql'])
+@pytest.mark.parametrize('algorithm', ['traditional', 'optimized', 'foql', 'foql_plus', 'astar'])
 def test_alert_gives_a_safe_latched_path_and_stats(ros_graph, algorithm):
-    """With the shipped params file every learner plans a safe path on the paper's obstacles."""
+    """With the shipped params file every learner, and the exact baseline, plans a safe path on the paper's
+    obstacles."""
     planner = Planner(ros_graph, f'algorithm:={algorithm}')
     assert planner.send_goal(2.0, 0.0).status == GoalStatus.ACCEPTED
     alert = planner.send_alert(PAPER_POINTS)
@@ -124,7 +125,12 @@ def test_alert_gives_a_safe_latched_path_and_stats(ros_graph, algorithm):
     stats = planner.stats[0]
     assert stats.success, stats.message
     assert stats.algorithm == algorithm
-    assert stats.episodes == len(stats.steps_per_episode) > 0
+    if algorithm == 'astar':
+        assert stats.episodes == 0 and stats.episode_optimal == 0 and stats.path_steps == 21
+    else:
+        assert stats.episodes == len(stats.steps_per_episode) > 0
+    if algorithm == 'foql_plus':
+        assert stats.path_steps == 21 and 1 <= stats.episode_optimal <= 15
     # A late subscriber (as `ros2 topic echo` started afterwards) gets the plan, stamped with its alert.
     path = ros_graph.wait_for_messages('/foql/path', Path, qos=LATCHED)[0]
     assert path.header.frame_id == 'map' and path.header.stamp == alert.header.stamp

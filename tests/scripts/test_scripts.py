@@ -61,3 +61,13 @@ def test_topic_echo_prints_the_latched_path_as_yaml(ros_graph):
     printed = yaml.safe_load(echo.log_tail(200).split('---')[0])
     assert printed['header']['frame_id'] == 'map'
     assert [p['pose']['position']['x'] for p in printed['poses']] == [0.2, 0.3]
+
+
+def test_bringup_offers_every_planner_the_node_accepts():
+    """bringup spells the planner names out (it starts without numba); they must be the planner node's."""
+    import ast
+    from nao_foql_planner.planning import PLANNERS
+    tree = ast.parse((SCRIPTS / 'bringup.py').read_text())
+    offered = next(ast.literal_eval(node.value) for node in tree.body if isinstance(node, ast.Assign)
+                   and any(getattr(target, 'id', None) == 'ALGORITHMS' for target in node.targets))
+    assert offered == PLANNERS

@@ -37,3 +37,25 @@ def summarise(runs: SeedRuns, optimal_steps: int, checkpoints: tuple[int, ...]) 
         block['path_steps_mean'][key] = float(steps[reached].mean()) if reached.any() else None
         block['tentative_steps_mean'][key] = float(runs.steps_per_episode[:, :n].mean())
     return block
+
+
+def summarise_boards(runs: list[tuple[SeedRuns, int]], checkpoints: tuple[int, ...]) -> dict:
+    """The per-algorithm block of compare_learners' JSON over many boards: runs holds (SeedRuns, optimal
+    steps) per board.
+
+    episodes_to_optimal: per (board, seed) run, boards first; median and iqr as in summarise; at each
+    checkpoint N: optimal_by (the fraction of runs optimal by N and staying so), reach_fraction and
+    tentative_steps_mean (mean steps per episode over the first N episodes, over every run).
+    """
+    first = [n for run, optimum in runs for n in episodes_to_optimal(run.path_steps, optimum)]
+    late = [np.inf if n is None else n for n in first]
+    steps = np.vstack([run.steps_per_episode for run, _ in runs])
+    reached = np.vstack([run.reached for run, _ in runs])
+    bad = [n for n in checkpoints if not 1 <= n <= steps.shape[1]]
+    if bad:
+        raise ValueError(f'checkpoints must lie in [1, {steps.shape[1]}] (the episodes run), got {bad!r}')
+    return {'episodes_to_optimal': first, 'median': quantile_or_none(late, 0.5),
+            'iqr': [quantile_or_none(late, 0.25), quantile_or_none(late, 0.75)],
+            'optimal_by': {str(n): float(np.mean(np.array(late) <= n)) for n in checkpoints},
+            'reach_fraction': {str(n): float(reached[:, n - 1].mean()) for n in checkpoints},
+            'tentative_steps_mean': {str(n): float(steps[:, :n].mean()) for n in checkpoints}}

@@ -24,6 +24,7 @@ LEARNER_ATTEMPTS tries, or when the robot makes no progress (progress.py).
 """
 import math
 import sys
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,8 +39,8 @@ from rclpy.time import Time
 from nao_foql_planner import parameters
 from nao_foql_planner.config import COLLISION_OPTIONS, FIS_DANGER_READINGS, OFF_BOARD_OPTIONS, PlannerConfig
 from nao_foql_planner.goals import GoalRejected, GoalRules, check_goal, goal_in_map, same_goal
-from nao_foql_planner.learner import ALGORITHMS
-from nao_foql_planner.planning import plan
+from nao_foql_planner import learning_loops
+from nao_foql_planner.planning import EXACT, PLANNERS, plan
 from nao_foql_planner.qos import GOAL_STATUS_QOS, LATCHED
 from nao_foql_planner.progress import ProgressRules, ProgressWatch, route_remaining
 from nao_foql_planner.ros_main import run_node
@@ -80,7 +81,8 @@ def occupied_cell_centres(grid: OccupancyGrid) -> np.ndarray:
 
 
 SPECS = [
-    parameters.Spec('algorithm', 'foql', f'learner: one of {", ".join(ALGORITHMS)}', runtime=True),
+    parameters.Spec('algorithm', 'foql', f'learner, or the exact baseline astar: one of {", ".join(PLANNERS)}',
+                    runtime=True),
     parameters.Spec('max_episodes', 200, 'learning stops here at the latest', runtime=True, low=1, high=100000),
     parameters.Spec('seed', 0, 'action-selection seed (the n-th plan uses seed + n)', runtime=True,
                     low=0, high=2 ** 31 - 1),
@@ -137,8 +139,8 @@ class Settings:
 
     @classmethod
     def from_values(cls, values):
-        if values['algorithm'] not in ALGORITHMS:
-            raise ValueError(f'algorithm must be one of {", ".join(ALGORITHMS)}, got {values["algorithm"]!r}')
+        if values['algorithm'] not in PLANNERS:
+            raise ValueError(f'algorithm must be one of {", ".join(PLANNERS)}, got {values["algorithm"]!r}')
         planner = PlannerConfig(**{name: values[name] for name in PlannerConfig.parameter_names()})
         return cls(algorithm=values['algorithm'], max_episodes=values['max_episodes'], seed=values['seed'],
                    use_landmarks=values['use_landmarks'], landmark_radius=values['landmark_radius'],
@@ -186,8 +188,11 @@ class FoqlPlannerNode(Node):
         self.create_subscription(LandmarkArray, '/slam/landmarks', self.on_landmarks, 10)
         self.create_service(PlanPath, '/foql/plan', self.on_plan_request)
         self.create_timer(WATCH_PERIOD_S, self.watch_goal)
+        began = time.perf_counter()
+        learning_loops.warm_up()  # compiles the learning loops, or loads them from numba's cache
         self.get_logger().info(f'algorithm {self.settings.algorithm}, max {self.settings.max_episodes} episodes, '
-                               f'seed {self.settings.seed}')
+                               f'seed {self.settings.seed}; learning loops ready in '
+                               f'{time.perf_counter() - began:.2f} s')
 
     def apply_settings(self, settings, changed):
         self.settings = settings
@@ -386,10 +391,11 @@ class FoqlPlannerNode(Node):
                 self.path_publisher.publish(path_message(result.path_xy, alert.header.stamp))
                 self.route = result.path_xy
                 self.progress.new_route(self.now_s())
+                how = ('the shortest safe path' if result.algorithm == EXACT else
+                       f'after {result.episodes_run} episodes (optimal from episode {result.episode_optimal})')
                 self.get_logger().info(
                     f'{result.algorithm}: {result.path_steps}-step path to ({result.target_xy[0]:.2f}, '
-                    f'{result.target_xy[1]:.2f}) after {result.episodes_run} episodes '
-                    f'(optimal from episode {result.episode_optimal}) in {result.planning_time_ms:.1f} ms'
+                    f'{result.target_xy[1]:.2f}) {how} in {result.planning_time_ms:.1f} ms'
                     + (f'; {result.message}' if result.message else ''))
                 return
             if result.unreachable:

@@ -1,13 +1,33 @@
-"""The Q-learner of the paper with pluggable action selection and Q initialisation.
+"""The Q-learner of the paper with pluggable action selection, Q initialisation and planning backups.
 
-All three algorithms share the update of Eq. 4 on the deterministic
-checkerboard, Q(s, a) <- r + gamma * max_a' Q(s', a') (learning rate 1), with
-the value of a terminal s' (target, or a collision that ends the episode)
-taken as 0 because nothing follows it. They differ in two parts:
+All algorithms share the update of Eq. 4 on the deterministic checkerboard,
+Q(s, a) <- r + gamma * max_a' Q(s', a') (learning rate 1), with the value of a
+terminal s' (target, or a collision that ends the episode) taken as 0 because
+nothing follows it. They differ in three parts:
 
-    traditional  (Table 1)  actions uniformly at random,              Q0 = 0
-    optimized    (Table 2)  P(a_i|s) = k^Q(s,a_i) / sum_j k^Q(s,a_j),  Q0 = 0        (Eq. 5)
-    foql         (Table 3)  as optimized,                              Q0 = FIS      (Eq. 7)
+    traditional  (Table 1)  actions uniformly at random,              Q0 = 0,   no planning
+    optimized    (Table 2)  P(a_i|s) = k^Q(s,a_i) / sum_j k^Q(s,a_j),  Q0 = 0,   no planning   (Eq. 5)
+    foql         (Table 3)  as optimized,                              Q0 = FIS, no planning   (Eq. 7)
+    foql_plus    (beyond the paper) the best move (ties at random),    Q0 = optimistic + FIS,
+                 after every move not made before, Eq. 4 replayed on every remembered move (Dyna-Q)
+
+foql_plus is FOQL made to converge on a deterministic board. Its Q0 is the
+"unvisited = goal" optimism of Koenig and Simmons (1993) tightened by the
+grid: an untried move into the safe area is worth what it would be worth if
+a straight run of cells led from it to the target, target_reward * gamma^m
+with m the Manhattan distance in cells, an upper bound of its true Q (no path
+is shorter); Eq. 7's danger reading per move gives a move into the danger
+area danger_q, as FOQL's 'move' reading does; and the FIS output / 1000 orders
+moves of equal bound (it never outweighs one step: 100 * 0.9^20 * 0.1 = 1.2).
+Acting greedily on upper bounds explores exactly the moves that could still
+lie on a shorter path, and replaying Eq. 4 on the learned model until it is at
+its fixed point after each new move carries each discovery everywhere at once
+(without it, one-step updates lower a dead end's values one visit at a time,
+LRTA*'s "heuristic depression": 30-60 episodes on generated boards instead of
+at most 23). Once the greedy path runs over tried moves only it is the
+optimal one: a path whose exact value beats the upper bound of every
+alternative. It learns
+only from its episodes on the board; the referee is never consulted.
 
 Moves that are not available (off the board with off_board='mask') hold
 Q = -inf, so they get probability 0 and never win a max.
@@ -15,11 +35,8 @@ Q = -inf, so they get probability 0 and never win a max.
 `QLearner` is one learner (one seed) on one board; `run_seeds` runs many
 seeds for the experiments. Each seed draws its random numbers from its own
 generator, a fixed number per episode, so a seed's run is the same in the
-planner node and in the experiments. The inner loop is plain Python on lists:
-one move costs about 1.4 us that way, against about 20 us for numpy calls on
-4-element rows. A lock-step numpy version vectorised across seeds was tried:
-it ran 200 seeds twice as fast but made a single plan 20x slower; the loop
-meets both speed targets, so it is the only implementation.
+planner node and in the experiments. The per-move loops are compiled by numba
+(learning_loops.py), one implementation for every algorithm.
 """
 import math
 from dataclasses import dataclass
@@ -27,6 +44,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from nao_foql_planner import learning_loops
 from nao_foql_planner.checkerboard import ACTION_CELLS, Board
 
 
@@ -35,52 +53,64 @@ class Algorithm:
     name: str
     selection: str
     initialisation: str
+    planning: str = 'none'
 
 
 ALGORITHMS = {
     'traditional': Algorithm('traditional', selection='uniform', initialisation='zeros'),
     'optimized': Algorithm('optimized', selection='boltzmann', initialisation='zeros'),
     'foql': Algorithm('foql', selection='boltzmann', initialisation='fis'),
+    'foql_plus': Algorithm('foql_plus', selection='greedy', initialisation='optimistic', planning='replay'),
 }
-SELECTIONS = ('uniform', 'boltzmann')
-INITIALISATIONS = ('zeros', 'fis')
+PAPER_ALGORITHMS = ('traditional', 'optimized', 'foql')
+SELECTIONS = {'uniform': learning_loops.UNIFORM, 'boltzmann': learning_loops.BOLTZMANN,
+              'greedy': learning_loops.GREEDY}
+INITIALISATIONS = ('zeros', 'fis', 'optimistic')
+PLANNINGS = ('none', 'replay')
+FIS_TIE_BREAK = 1e-3
+"""Weight of the FIS output in foql_plus's Q0: it only orders moves of equal optimistic bound."""
+REPLAY_TOLERANCE = 1e-9
+REPLAY_MAX_SWEEPS = 500
+"""A replay stops at the learned model's fixed point (no Q changes by more than the tolerance); the cap is
+far above the sweeps measured (compare_learners' replay_sweeps_max)."""
+OUTCOMES = {learning_loops.TARGET: 'target', learning_loops.COLLISION: 'collision', learning_loops.LOOP: 'loop'}
 
 
 def get_algorithm(algorithm: str | Algorithm) -> Algorithm:
     """The Algorithm for a name of ALGORITHMS (or a custom Algorithm, checked)."""
     if isinstance(algorithm, Algorithm):
-        if algorithm.selection not in SELECTIONS or algorithm.initialisation not in INITIALISATIONS:
-            raise ValueError(f'algorithm must combine a selection of {SELECTIONS} and an initialisation of '
-                             f'{INITIALISATIONS}, got {algorithm!r}')
+        if (algorithm.selection not in SELECTIONS or algorithm.initialisation not in INITIALISATIONS
+                or algorithm.planning not in PLANNINGS):
+            raise ValueError(f'algorithm must combine a selection of {tuple(SELECTIONS)}, an initialisation of '
+                             f'{INITIALISATIONS} and a planning of {PLANNINGS}, got {algorithm!r}')
         return algorithm
     if algorithm not in ALGORITHMS:
         raise ValueError(f'algorithm must be one of {sorted(ALGORITHMS)}, got {algorithm!r}')
     return ALGORITHMS[algorithm]
 
 
-def selection_weights(q_row: Sequence[float], selection: str, log_k: float) -> list[float]:
-    """Unnormalised P(a|s) of one state's Q values; -inf marks a move that is not available.
+def action_probabilities(q: np.ndarray, selection: str, k: float) -> np.ndarray:
+    """P(a|s) (..., 4) of a selection rule ('uniform', 'boltzmann' with base k, 'greedy') for Q values (..., 4).
 
     Eq. 5 is a softmax with temperature 1/ln k: k^Q_i / sum_j k^Q_j = exp(ln k (Q_i - max Q)) / sum_j (...),
     so subtracting the maximum keeps it finite for any Q (k = 2 and Q = 1e4 would overflow k^Q).
     """
-    if selection == 'uniform':
-        return [0.0 if value == -math.inf else 1.0 for value in q_row]
-    top = max(q_row)
-    return [math.exp((value - top) * log_k) for value in q_row]
-
-
-def action_probabilities(q: np.ndarray, selection: str, k: float) -> np.ndarray:
-    """P(a|s) (..., 4) of a selection rule ('uniform' or 'boltzmann' with base k) for Q values (..., 4)."""
     if selection not in SELECTIONS:
-        raise ValueError(f'selection must be one of {SELECTIONS}, got {selection!r}')
-    q = np.asarray(q, dtype=float)
-    weights = np.array([selection_weights(row, selection, math.log(k)) for row in q.reshape(-1, 4).tolist()])
-    return (weights / weights.sum(axis=1, keepdims=True)).reshape(q.shape)
+        raise ValueError(f'selection must be one of {tuple(SELECTIONS)}, got {selection!r}')
+    rows = np.asarray(q, dtype=float).reshape(-1, 4)
+    top = rows.max(axis=1, keepdims=True)
+    if selection == 'uniform':
+        weights = (rows != -np.inf).astype(float)
+    elif selection == 'boltzmann':
+        weights = np.exp((rows - top) * math.log(k))
+    else:
+        weights = (rows == top).astype(float)
+    return (weights / weights.sum(axis=1, keepdims=True)).reshape(np.shape(q))
 
 
 def initial_q(board: Board, initialisation: str) -> np.ndarray:
-    """Q0 (n_states, 4): zeros, or Eq. 7: danger_q in the danger area and the FIS output in the safe area."""
+    """Q0 (n_states, 4): zeros; Eq. 7 (danger_q in the danger area, the FIS output in the safe area); or
+    foql_plus's optimistic bound (module docstring)."""
     config = board.config
     if initialisation == 'zeros':
         q = np.zeros((board.n_states, 4))
@@ -90,7 +120,11 @@ def initial_q(board: Board, initialisation: str) -> np.ndarray:
         moved = coords[:, None, :] + ACTION_CELLS[None] * board.cell_size
         progress = np.linalg.norm(coords - target, axis=1)[:, None] - np.linalg.norm(moved - target, axis=2)
         q = config.fis.evaluate(board.clearance[:, None], progress)
-        if config.fis_danger_reading == 'state':
+        if initialisation == 'optimistic':
+            cells = np.rint(np.abs(moved - target).sum(axis=2) / board.cell_size)
+            q = config.target_reward * config.gamma ** cells + FIS_TIE_BREAK * q
+            q[board.collides] = config.danger_q
+        elif config.fis_danger_reading == 'state':
             q[board.danger] = config.danger_q
         else:
             q[board.collides] = config.danger_q
@@ -113,46 +147,11 @@ class GreedyPath:
         return len(self.states) - 1
 
 
-def _sample(weights: list[float], draw: float) -> int:
-    """Index i with probability weights[i] / sum(weights), for a draw uniform in (0, 1] (never a zero weight)."""
-    threshold, cumulative = draw * sum(weights), 0.0
-    for index, weight in enumerate(weights):
-        cumulative += weight
-        if weight > 0.0 and cumulative >= threshold:
-            break
-    return index
-
-
 def greedy_path(q: np.ndarray, board: Board) -> GreedyPath:
     """Follow argmax Q from the start until the target ('target'), the danger area ('collision') or a repeat ('loop')."""
-    return _follow(q.tolist(), board.start, _BoardLists(board))
-
-
-class _BoardLists:
-    """The board's transition tables as Python lists, for the per-move loops."""
-
-    def __init__(self, board: Board):
-        self.next_state = board.next_state.tolist()
-        self.reward = board.reward.tolist()
-        self.terminal = board.terminal.tolist()
-        self.collides = board.collides.tolist()
-        self.reaches = board.reaches.tolist()
-
-
-def _follow(q: list[list[float]], start: int, lists: _BoardLists) -> GreedyPath:
-    states, seen, state = [start], {start}, start
-    while True:
-        row = q[state]
-        action = row.index(max(row))
-        if lists.collides[state][action]:
-            return GreedyPath(tuple(states), 'collision')
-        state = lists.next_state[state][action]
-        states.append(state)
-        if lists.reaches[states[-2]][action]:
-            return GreedyPath(tuple(states), 'target')
-        if state in seen:
-            return GreedyPath(tuple(states), 'loop')
-        seen.add(state)
+    states, outcome = learning_loops.follow(np.ascontiguousarray(q, dtype=float), board.next_state, board.collides,
+                                            board.reaches, board.start)
+    return GreedyPath(tuple(states.tolist()), OUTCOMES[outcome])
 
 
 class QLearner:
@@ -165,37 +164,40 @@ class QLearner:
         self.algorithm = get_algorithm(algorithm)
         self.seed = int(seed)
         self.episodes_run = 0
+        self.replay_sweeps = []  # per episode, with planning 'replay': the most sweeps one replay took
         self._generator = np.random.default_rng(self.seed)
-        self._q = initial_q(board, self.algorithm.initialisation).tolist()
-        self._lists = _BoardLists(board)
+        self._q = np.ascontiguousarray(initial_q(board, self.algorithm.initialisation))
+        self._tried = np.zeros((board.n_states, 4), dtype=bool)
+        self._order = np.zeros(board.n_states * 4, dtype=np.int64)
+        self._n_tried = 0
 
     @property
     def q(self) -> np.ndarray:
         """A copy of the Q table (n_states, 4)."""
-        return np.array(self._q)
+        return self._q.copy()
+
+    @property
+    def tried(self) -> np.ndarray:
+        """(n_states, 4) the moves made at least once: the learned model."""
+        return self._tried.copy()
 
     def run_episode(self) -> int:
-        """One episode from the start, Eq. 4 after every move; returns the number of moves (tentative steps)."""
-        config, lists, q = self.board.config, self._lists, self._q
-        cap, gamma, log_k, selection = config.max_steps_per_episode, config.gamma, math.log(config.k), self.algorithm.selection
-        draws = (1.0 - self._generator.random(cap)).tolist()
-        state, steps = self.board.start, 0
-        for draw in draws:
-            row = q[state]
-            action = _sample(selection_weights(row, selection, log_k), draw)
-            steps += 1
-            if lists.terminal[state][action]:
-                row[action] = lists.reward[state][action]
-                break
-            arrived = lists.next_state[state][action]
-            row[action] = lists.reward[state][action] + gamma * max(q[arrived])
-            state = arrived
+        """One episode from the start, Eq. 4 after every move (and the replay after every new one, if any);
+        returns the moves made (tentative steps)."""
+        board, config = self.board, self.board.config
+        draws = 1.0 - self._generator.random(config.max_steps_per_episode)
+        steps, self._n_tried, sweeps = learning_loops.run_episode(
+            self._q, board.next_state, board.reward, board.terminal, draws, board.start,
+            SELECTIONS[self.algorithm.selection], math.log(config.k), config.gamma, self._tried, self._order,
+            self._n_tried, self.algorithm.planning == 'replay', REPLAY_TOLERANCE, REPLAY_MAX_SWEEPS)
+        if self.algorithm.planning == 'replay':
+            self.replay_sweeps.append(int(sweeps))
         self.episodes_run += 1
-        return steps
+        return int(steps)
 
     def greedy_path(self) -> GreedyPath:
         """The current greedy path from the start."""
-        return _follow(self._q, self.board.start, self._lists)
+        return greedy_path(self._q, self.board)
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""One call for the planner node: board, learning with a self-evaluated stop, greedy path, statistics."""
+"""One call for the planner node: board, learning with a self-evaluated stop (or the exact A*), path, statistics."""
 import math
 import time
 from dataclasses import dataclass
@@ -7,8 +7,13 @@ import numpy as np
 
 from nao_foql_planner.checkerboard import Board, build_board, course_frame, finite_array
 from nao_foql_planner.config import PlannerConfig
-from nao_foql_planner.learner import QLearner, episodes_to_optimal, get_algorithm
+from nao_foql_planner.exact import astar_path
+from nao_foql_planner.learner import ALGORITHMS, QLearner, episodes_to_optimal, get_algorithm
 from nao_foql_planner.referee import optimal_steps
+
+EXACT = 'astar'
+PLANNERS = (*ALGORITHMS, EXACT)
+"""Every name a user can pick: the learners and the exact baseline (exact.py)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -18,7 +23,8 @@ class PlanResult:
     path_xy: (K, 2) map-frame waypoints one cell apart from the robot's cell to the target; empty on failure.
     steps_per_episode: tentative steps of each learning episode (paper Fig. 9b).
     episode_optimal: first episode after which the greedy path had the optimal number of steps and kept it
-    to the last episode run (None if never); optimal_steps is the referee's optimum (None if unreachable).
+    to the last episode run (None if never; 0 for astar, which runs no episode); optimal_steps is the
+    referee's optimum (None if unreachable).
     unreachable: the referee proved that no safe path exists on the board (the danger area separates the
     robot from the target, or no state of the board is safe): planning again from the same place cannot help.
     The board covers the obstacle points with margins wider than the safe distance, so a safe ring runs
@@ -45,7 +51,7 @@ def plan(obstacle_points, robot_xy, goal_xy, algorithm: str = 'foql', max_episod
          config: PlannerConfig = PlannerConfig()) -> PlanResult:
     """Plan an avoidance path around the obstacle points (map frame) from robot_xy back to the course to goal_xy.
 
-    Learning stops when the greedy path reaches the target without entering the danger area and has stayed
+    `algorithm` is one of PLANNERS: a learner, or 'astar' (the shortest safe path, no learning). Learning stops when the greedy path reaches the target without entering the danger area and has stayed
     the same for config.stable_episodes consecutive episodes, or after max_episodes. The referee's optimum is
     computed only to report episode_optimal and to fail at once when no safe path exists.
     """
@@ -54,7 +60,9 @@ def plan(obstacle_points, robot_xy, goal_xy, algorithm: str = 'foql', max_episod
     goal = finite_array(goal_xy, 'goal_xy', (2,))
     points = np.asarray(obstacle_points, dtype=float)
     points = points.reshape(0, 2) if points.size == 0 else finite_array(points, 'obstacle_points', (None, 2))
-    name = get_algorithm(algorithm).name
+    if isinstance(algorithm, str) and algorithm not in PLANNERS:
+        raise ValueError(f'algorithm must be one of {", ".join(PLANNERS)}, got {algorithm!r}')
+    name = EXACT if algorithm == EXACT else get_algorithm(algorithm).name
     if isinstance(max_episodes, bool) or not isinstance(max_episodes, int) or max_episodes < 1:
         raise ValueError(f'max_episodes must be an integer >= 1, got {max_episodes!r}')
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -91,6 +99,10 @@ def plan(obstacle_points, robot_xy, goal_xy, algorithm: str = 'foql', max_episod
                      'obstacle point) separates the robot from it')
         return result(False, '; '.join(notes), np.empty((0, 2)), target_xy, board=board, unreachable=True)
 
+    if name == EXACT:
+        states = astar_path(board)
+        return result(True, '; '.join(notes), board.state_xy(states), target_xy, board=board,
+                      path_steps=len(states) - 1, episode_optimal=0, optimum=optimum)
     learner = QLearner(board, name, seed)
     steps, path_steps, path, repeats = [], [], None, 0
     while learner.episodes_run < max_episodes and repeats < config.stable_episodes:

@@ -11,7 +11,8 @@ from nao_foql_planner.checkerboard import Board  # noqa: E402
 from nao_foql_planner.fis import DISTANCE_UNIVERSE_M, PROGRESS_UNIVERSE_M, FuzzySystem  # noqa: E402
 from nao_foql_planner.learner import GreedyPath, SeedRuns  # noqa: E402
 
-COLOURS = {'traditional': 'tab:blue', 'optimized': 'tab:orange', 'foql': 'tab:green'}
+COLOURS = {'traditional': 'tab:blue', 'optimized': 'tab:orange', 'foql': 'tab:green', 'foql_plus': 'tab:red',
+           'astar': 'k'}
 
 
 def _save(figure, path: Path) -> Path:
@@ -91,7 +92,7 @@ def plot_path_steps(runs: dict[str, SeedRuns], optimal_steps: int, path: Path) -
         bottom.plot(episodes, run.reached.mean(axis=0), color=colour, label=f'{name} reaches')
         bottom.plot(episodes, (run.path_steps == optimal_steps).mean(axis=0), color=colour, linestyle='--',
                     label=f'{name} optimal')
-    top.axhline(optimal_steps, color='k', linestyle=':', label=f'optimum ({optimal_steps})')
+    top.axhline(optimal_steps, color='k', linestyle=':', label=f'optimum: astar ({optimal_steps})')
     top.set_ylabel('greedy path steps')
     top.legend(fontsize=8)
     bottom.set_xlabel('episodes N')
@@ -112,5 +113,21 @@ def plot_tentative_steps(runs: dict[str, SeedRuns], path: Path) -> Path:
         axis.fill_between(episodes, low, high, color=colour, alpha=0.15)
     axis.set_xlabel('episode N')
     axis.set_ylabel('tentative steps in episode N')
+    axis.legend(fontsize=8)
+    return _save(figure, path)
+
+
+def plot_optimal_by(episodes_to_optimal: dict[str, list], episodes: int, title: str, path: Path) -> Path:
+    """Fig. 9a over many boards: the fraction of runs whose greedy path is optimal and stays so by episode N."""
+    figure, axis = plt.subplots(figsize=(8, 4))
+    counts = np.arange(1, episodes + 1)
+    for name, first in episodes_to_optimal.items():
+        late = np.array([np.inf if n is None else n for n in first], dtype=float)
+        axis.step(counts, (late[:, None] <= counts[None]).mean(axis=0), where='post', color=COLOURS.get(name),
+                  label=name)
+    axis.set_xlabel('episodes N')
+    axis.set_ylabel('fraction of runs optimal by N')
+    axis.set_ylim(-0.02, 1.02)
+    axis.set_title(title)
     axis.legend(fontsize=8)
     return _save(figure, path)
