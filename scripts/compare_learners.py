@@ -26,8 +26,11 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import re
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -39,8 +42,8 @@ from nao_foql_planner.comparison import summarise, summarise_boards
 from nao_foql_planner.config import PlannerConfig
 from nao_foql_planner.exact import astar_path
 from nao_foql_planner.fis import PAPER_FIS
-from nao_foql_planner.learner import ALGORITHMS, run_seeds
-from nao_foql_planner.planning import EXACT, plan
+from nao_foql_planner.learner import ALGORITHMS, PAPER_ALGORITHMS, QLearner, episodes_to_optimal, run_seeds
+from nao_foql_planner.planning import EXACT, PLANNERS, plan
 from nao_foql_planner.plots import (plot_fis_surface, plot_memberships, plot_optimal_by, plot_path_steps, plot_paths,
                                     plot_tentative_steps)
 from nao_foql_planner.referee import optimal_steps
@@ -92,17 +95,64 @@ def avoidance_problem(scenario: Scenario, trigger_distance: float = 0.35, kind: 
     return obstacle_points(scenario, robot, heading, kind, obstacle_range), robot, goal, d_ro
 
 
-def bench_planner(plans: int = 200, seeds: int = 200, episodes: int = 150) -> dict:
-    """Speed on the paper scenario: one full FOQL plan (board, learning to a stable path or 200 episodes,
-    path) as p50/p99 over `plans` plans with seeds 0.., and the wall time of seeds x episodes x 3 algorithms."""
+def bench_planner(plans: int = 200, seeds: int = 200, episodes: int = 150, boards: int = 100) -> dict:
+    """Speed and learning on the paper scenario (and generated boards).
+
+    plan_ms_p50/p99 (FOQL) and, per planner, plan_ms_p50/p99.<name>: one whole plan as the node makes it
+    (board, learning to a stable path or 200 episodes, path), over `plans` plans with seeds 0..; multi_seed_s:
+    the wall time of seeds x episodes x the paper's three learners; loop_compile_s: compiling the learning
+    loops into an empty numba cache (a fresh install), loop_load_s: a later start, loading them (both in a
+    new process: import and warm-up); foql_plus_*: its episodes to an optimal path that stays so, over
+    `seeds` seeds on the paper board and over `boards` generated boards (seed = board), the fraction
+    optimal by N = 15 / 25 and the mean tentative steps of its first 15 episodes.
+    """
     points, robot, goal, _ = avoidance_problem(load_scenario('paper_two_obstacles'))
-    times = [plan(points, robot, goal, 'foql', max_episodes=200, seed=seed).planning_time_ms for seed in range(plans)]
+    figures = {}
+    for name in PLANNERS:
+        times = [plan(points, robot, goal, name, max_episodes=200, seed=seed).planning_time_ms
+                 for seed in range(plans)]
+        figures[f'plan_ms_p50.{name}'] = float(np.percentile(times, 50))
+        figures[f'plan_ms_p99.{name}'] = float(np.percentile(times, 99))
+    figures['plan_ms_p50'], figures['plan_ms_p99'] = figures['plan_ms_p50.foql'], figures['plan_ms_p99.foql']
     began = time.perf_counter()
     board = build_board(points, robot, goal)
-    for name in ALGORITHMS:
+    for name in PAPER_ALGORITHMS:
         run_seeds(board, name, range(seeds), episodes)
-    return {'plan_ms_p50': float(np.percentile(times, 50)), 'plan_ms_p99': float(np.percentile(times, 99)),
-            'multi_seed_s': time.perf_counter() - began}
+    figures['multi_seed_s'] = time.perf_counter() - began
+    figures.update(loop_start_times())
+    optimum = optimal_steps(board)
+    runs = run_seeds(board, 'foql_plus', range(seeds), 40)
+    first = episodes_to_optimal(runs.path_steps, optimum)
+    figures['foql_plus_paper_optimal_by_15_fraction'] = float(np.mean([n is not None and n <= 15 for n in first]))
+    figures['foql_plus_paper_episodes_to_optimal_max'] = float(max(np.inf if n is None else n for n in first))
+    figures['foql_plus_paper_tentative_steps_mean_15'] = float(runs.steps_per_episode[:, :15].mean())
+    on_boards, tentative, sweeps = [], [], []
+    for index in range(boards):
+        generated = build_board(*random_problem(index))
+        learner = QLearner(generated, 'foql_plus', index)
+        path_steps = []
+        for _ in range(60):
+            tentative.append(learner.run_episode())
+            path = learner.greedy_path()
+            path_steps.append(path.steps if path.reached else -1)
+        on_boards.append(episodes_to_optimal(np.array([path_steps]), optimal_steps(generated))[0])
+        sweeps.append(max(learner.replay_sweeps))
+    figures['foql_plus_boards_optimal_by_25_fraction'] = float(np.mean([n is not None and n <= 25 for n in on_boards]))
+    figures['foql_plus_boards_episodes_to_optimal_max'] = float(max(np.inf if n is None else n for n in on_boards))
+    figures['foql_plus_replay_sweeps_max'] = float(max(sweeps))
+    return figures
+
+
+def loop_start_times() -> dict:
+    """Seconds to import the learner and warm its loops up in a new process: into an empty numba cache
+    (compiling), then again (loading)."""
+    code = ('import time; began = time.perf_counter(); from nao_foql_planner import learning_loops; '
+            'learning_loops.warm_up(); print(time.perf_counter() - began)')
+    with tempfile.TemporaryDirectory(prefix='nao_foql_numba_') as cache:
+        environment = {**os.environ, 'NUMBA_CACHE_DIR': cache}
+        compile_s, load_s = (float(subprocess.run([sys.executable, '-c', code], env=environment, check=True,
+                                                  capture_output=True, text=True).stdout) for _ in range(2))
+    return {'loop_compile_s': compile_s, 'loop_load_s': load_s}
 
 
 def parse_overrides(pairs: list[str]) -> dict:

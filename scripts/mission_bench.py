@@ -11,7 +11,8 @@ into something), min_clearance_m (true pose to obstacle surfaces, the worst run)
 time from the goal's acceptance to its arrival, runs that reached it), end_time_s (median sim time of the runs that ended as unreachable),
 alert_to_path_ms_p50/p99 (bringup receiving an alert, then the path: the plan and two DDS hops),
 map_update_ms_p99 (the obstacle monitor's own measure of its map updates, worst run), safety_stops (runs in
-which the safety stop fired on an obstacle), runs. Totals over everything carry no scenario prefix.
+which the safety stop fired on an obstacle), runs. Totals over everything carry no scenario prefix;
+`<algorithm>.alert_to_path_ms_p50/p99` are each planner's over all its runs.
 
     python scripts/mission_bench.py --seeds 10 [--scenarios NAME ...] [--factors 1 0] [--json PATH]
 """
@@ -120,6 +121,11 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
     totals = {**figures(reached, 'reached'), **{f'unreachable_{key}': value for key, value in
                                                  figures(unreachable, 'unreachable').items()}} if everything else {}
     result.update(totals)
+    for algorithm in algorithms:  # the planning latency of each planner, over every scenario and factor
+        latencies = [value for run, _ in everything if run['algorithm'] == algorithm
+                     for value in run.get('alert_to_path_ms', [])]
+        result[f'{algorithm}.alert_to_path_ms_p50'] = percentile(latencies, 50)
+        result[f'{algorithm}.alert_to_path_ms_p99'] = percentile(latencies, 99)
     return result
 
 
