@@ -9,7 +9,8 @@ expected outcome when it ends as its scenario says (`expected` in the scenario f
 Figures per scenario and factor (keys `<scenario>.rtf<factor>.<figure>`): expected_rate, collisions (robot
 into something), min_clearance_m (true pose to obstacle surfaces, the worst run), time_to_goal_s (median sim
 time from the goal's acceptance to its arrival, runs that reached it), end_time_s (median sim time of the runs that ended as unreachable),
-alert_to_path_ms_p50/p99 (bringup receiving an alert, then the path: the plan and two DDS hops),
+alert_to_path_ms_p50/p99 (from the alert's publication to bringup receiving its path: the plan, the planner's
+queue and two DDS hops),
 map_update_ms_p99 (the obstacle monitor's own measure of its map updates, worst run), safety_stops (runs in
 which the safety stop fired on an obstacle), runs. Totals over everything carry no scenario prefix;
 `<algorithm>.alert_to_path_ms_p50/p99` are each planner's over all its runs.

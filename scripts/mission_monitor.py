@@ -42,6 +42,10 @@ def stamp_s(header):
     return header.stamp.sec + header.stamp.nanosec * 1e-9
 
 
+def stamp_ns(header):
+    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+
+
 def yaw_of(q):
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
@@ -70,8 +74,10 @@ class MissionMonitor:
         self.plans = []
         self.landmarks = None
         self.status = None
-        self.alert_to_path_ms = []   # wall time from receiving an alert to receiving the path it caused
-        self._alert_received = None
+        self.alert_to_path_ms = []   # wall time from an alert's publication to receiving the path it caused
+        self._alerts_published = {}  # alert stamp (ns) -> its source timestamp (ns, system clock)
+        self._paths_received = {}    # path stamp (ns) -> when it was received, for a path ahead of its alert
+        self._measured_alerts = set()
         node.create_subscription(Odometry, '/sim/ground_truth', self._on_truth, 10)
         node.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self._on_slam, 10)
         node.create_subscription(Path, '/foql/path', self._on_path, LATCHED)
@@ -151,16 +157,28 @@ class MissionMonitor:
     def _same(a, b):
         return float(np.hypot(*(np.asarray(a) - np.asarray(b)))) <= SAME_GOAL_M
 
-    def _on_path(self, msg):
-        if self._alert_received is not None:
-            self.alert_to_path_ms.append((time.monotonic() - self._alert_received) * 1e3)
-            self._alert_received = None
+    def _on_path(self, msg, info):
+        """The path answers the alert with its stamp (the planner stamps it so): the latency runs from the
+        alert's publication to this path's reception, both DDS timestamps of the one host's system clock, so a
+        path taken before its alert (two topics, either order in this executor) is measured too."""
+        key = stamp_ns(msg.header)
+        published = self._alerts_published.pop(key, None)
+        if published is not None:
+            self.alert_to_path_ms.append((info['received_timestamp'] - published) * 1e-6)
+        else:
+            self._paths_received.setdefault(key, info['received_timestamp'])
         if msg.poses:
             self.desired_paths.append(np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses]))
 
-    def _on_alert(self, msg):
+    def _on_alert(self, msg, info):
         if msg.triggered:
-            self._alert_received = time.monotonic()
+            key = stamp_ns(msg.header)
+            received = self._paths_received.pop(key, None)
+            if received is not None:
+                self.alert_to_path_ms.append((received - info['source_timestamp']) * 1e-6)
+            elif key not in self._measured_alerts:
+                self._alerts_published[key] = info['source_timestamp']
+            self._measured_alerts.add(key)
             self.alerts.append({'stamp': stamp_s(msg.header), 'd_ro': msg.d_ro,
                                 'x': msg.robot_pose.position.x, 'y': msg.robot_pose.position.y})
 

@@ -181,3 +181,20 @@ def test_on_a_real_robot_the_verdict_is_the_robots_belief(mission):
     summary = mission.monitor.summary(1.0)
     assert summary['verdict_source'] == 'belief' and summary['final_goal_error_m'] is None
     assert math.isclose(summary['final_goal_error_belief_m'], 0.0)
+
+
+def test_alert_to_path_runs_from_the_alerts_publication_to_its_paths_reception_in_either_order():
+    """The path answers the alert with the same stamp; the latency uses DDS's timestamps, so a path taken
+    before its alert (two topics, either order in bringup's executor) is measured, and other paths are not."""
+    from nao_foql_msgs.msg import ObstacleAlert
+    from nav_msgs.msg import Path
+    mission = Mission()
+    alert, path = stamped(ObstacleAlert(triggered=True), 3.2), stamped(Path(), 3.2)
+    mission.node.callbacks['/foql/path'](stamped(Path(), 2.0), {'received_timestamp': 9_000_000_000})
+    mission.node.callbacks['/foql/alert'](alert, {'source_timestamp': 10_000_000_000})
+    mission.node.callbacks['/foql/path'](path, {'received_timestamp': 10_012_500_000})
+    mission.node.callbacks['/foql/path'](path, {'received_timestamp': 10_900_000_000})  # a repeat: counted once
+    later_alert, its_path = stamped(ObstacleAlert(triggered=True), 7.0), stamped(Path(), 7.0)
+    mission.node.callbacks['/foql/path'](its_path, {'received_timestamp': 20_030_000_000})  # ahead of its alert
+    mission.node.callbacks['/foql/alert'](later_alert, {'source_timestamp': 20_000_000_000})
+    assert mission.monitor.alert_to_path_ms == [pytest.approx(12.5), pytest.approx(30.0)]
