@@ -36,7 +36,8 @@ ensure_venv()
 
 import rclpy  # noqa: E402  (after the venv switch)
 from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from sensor_msgs.msg import LaserScan  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
 from mission_monitor import EXIT_COLLISION, EXIT_FAILED, EXIT_REACHED, EXIT_TIMEOUT, MissionMonitor  # noqa: E402
@@ -72,6 +73,12 @@ NODE_SPECS = {spec.name: spec for spec in (
 )}
 ROBOT_NODE = {'sim': 'nao_sim', 'nao': 'nao_bridge'}
 GRAPH_NODES = ['fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller', 'safety_stop']
+ROLES = ('robot', 'workstation')
+"""--role: the robot half runs the robot (simulator or bridge) and the safety stop, the last line of defence next
+to the laser it reads; the workstation half runs the rest and the mission (goal, verdict, report)."""
+WORKSTATION_NODES = ['fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller']
+LINK_TIMEOUT_S = 1.0    # no message from the other half for this long (wall): it is lost
+WAIT_REPORT_S = 5.0     # while waiting for the other half, say what is missing this often
 END_WHEN_REACHED = (EXIT_REACHED, EXIT_COLLISION)  # these end a run only with --until-goal; other outcomes always
 
 
@@ -159,8 +166,15 @@ def parse_args(argv=None):
     parser.add_argument('--nodes', nargs='+', metavar='NODE',
                         help=f'start only these nodes (of {", ".join(NODE_SPECS)}); the rest run elsewhere')
     parser.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID or 42)')
-    parser.add_argument('--discovery-range', choices=['LOCALHOST', 'SUBNET'], default='LOCALHOST',
-                        help='ROS_AUTOMATIC_DISCOVERY_RANGE; SUBNET to spread nodes over machines')
+    parser.add_argument('--role', choices=ROLES,
+                        help='start one half of a graph split over two hosts (docs/deployment.md): robot = the robot '
+                             'node and safety_stop, workstation = the rest and the mission; implies '
+                             '--discovery-range SUBNET unless --static-peers')
+    parser.add_argument('--static-peers', metavar='ADDR[;ADDR]',
+                        help='ROS_STATIC_PEERS: the other host(s), discovered by unicast (no multicast needed)')
+    parser.add_argument('--discovery-range', choices=['LOCALHOST', 'SUBNET'],
+                        help='ROS_AUTOMATIC_DISCOVERY_RANGE (default LOCALHOST; SUBNET with --role and no '
+                             '--static-peers); SUBNET to spread nodes over machines')
     parser.add_argument('--param', action='append', default=[], metavar='NODE:NAME:=VALUE',
                         help='override one ROS parameter of one node (repeatable)')
     parser.add_argument('--real-time-factor', type=float, help='simulator speed (0 = as fast as possible)')
@@ -168,6 +182,12 @@ def parse_args(argv=None):
     args = parser.parse_args(argv)
     if args.robot == 'nao' and not args.nao_ip:
         parser.error('--robot nao needs --nao-ip')
+    if args.role and args.nodes:
+        parser.error('--role and --nodes: give one of them (--role chooses the nodes)')
+    if args.role == 'robot' and (args.until_goal or args.record or args.summary):
+        parser.error('--until-goal, --record and --summary belong to the workstation half (the mission runs there)')
+    if args.discovery_range is None:
+        args.discovery_range = 'SUBNET' if args.role and not args.static_peers else 'LOCALHOST'
     for name in args.nodes or []:
         if name not in NODE_SPECS:
             parser.error(f'--nodes: unknown node {name!r}; expected some of {", ".join(NODE_SPECS)}')
@@ -228,9 +248,14 @@ class Bringup:
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain_id),
                         ROS_AUTOMATIC_DISCOVERY_RANGE=args.discovery_range,
                         ROS_LOG_DIR=str(self.run_dir / 'ros_log'), PYTHONUNBUFFERED='1')
+        if args.static_peers:
+            self.env['ROS_STATIC_PEERS'] = args.static_peers
         self.env.pop('_ROS_WHEELS_BOOTSTRAP_COMPLETE', None)
-        os.environ.update({key: self.env[key] for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_LOG_DIR')})
-        selected = args.nodes or [ROBOT_NODE[args.robot]] + GRAPH_NODES
+        os.environ.update({key: self.env[key] for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
+                                                          'ROS_LOG_DIR', 'ROS_STATIC_PEERS') if key in self.env})
+        robot_half = [ROBOT_NODE[args.robot], 'safety_stop']
+        halves = {'robot': (robot_half, WORKSTATION_NODES), 'workstation': (WORKSTATION_NODES, robot_half)}
+        selected, self.peers = halves[args.role] if args.role else (args.nodes or robot_half[:1] + GRAPH_NODES, [])
         self.specs = [NODE_SPECS[name] for name in selected]
         self.processes = []
         self.stop_requested = None
@@ -244,10 +269,13 @@ class Bringup:
         for spec in self.specs:
             self.processes.append(NodeProcess(spec, node_argv(spec, overrides[spec.name]), self.env,
                                               self.args.quiet, self.run_dir))
-        print(f'bringup: started {", ".join(spec.name for spec in self.specs)} '
-              f'(ROS_DOMAIN_ID={self.domain_id}, ROS_AUTOMATIC_DISCOVERY_RANGE={self.args.discovery_range}); '
-              f'to watch from another terminal: export ROS_DOMAIN_ID={self.domain_id} '
-              f'ROS_AUTOMATIC_DISCOVERY_RANGE={self.args.discovery_range}', flush=True)
+        print(f'bringup: started {", ".join(spec.name for spec in self.specs)} ({self.discovery_text()}); '
+              f'to watch from another terminal: export {self.discovery_text(" ")}', flush=True)
+
+    def discovery_text(self, separator=', '):
+        keys = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_STATIC_PEERS')
+        return separator.join(f"{key}={self.env[key]!r}" if key == 'ROS_STATIC_PEERS' else f'{key}={self.env[key]}'
+                              for key in keys if key in self.env)
 
     def dead_node(self):
         return next((process for process in self.processes if not process.running()), None)
@@ -267,18 +295,23 @@ class Bringup:
         rclpy.init(domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node('bringup', parameter_overrides=[
             rclpy.parameter.Parameter('use_sim_time', value=self.args.robot == 'sim')])
-        monitor = MissionMonitor(node, self.scenario)
+        # The robot half judges nothing: the mission, and the traffic its monitor reads, stay on the workstation.
+        monitor = None if self.args.role == 'robot' else MissionMonitor(node, self.scenario)
         stop_publisher = node.create_publisher(Twist, '/cmd_vel', 10)
         recorder = None
         if self.args.record:
             from mcap_recorder import McapRecorder
             recorder = McapRecorder(node, self.args.record)
         exit_code, reason = EXIT_REACHED, 'finished'
+        link = LinkWatch(node, self.args.role, self.peers)
         try:
             self.start_nodes()
             self.wait_for_graph(node)
-            monitor.publish_goal(self._goal_publisher(node))
-            exit_code, reason = self.supervise(node, monitor)
+            if self.args.role == 'robot':
+                exit_code, reason = self.serve_robot_half(node, link, stop_publisher)
+            else:
+                monitor.publish_goal(self._goal_publisher(node))
+                exit_code, reason = self.supervise(node, monitor, link)
         except SystemExit as error:
             exit_code, reason = EXIT_FAILED, str(error)
         finally:
@@ -296,9 +329,10 @@ class Bringup:
                 recorder.close()
                 print(f'bringup: recorded {sum(recorder.message_counts.values())} messages on '
                       f'{len(recorder.message_counts)} topics to {self.args.record}')
-            summary = monitor.summary(wall_time_s=time.monotonic() - self.started_wall)
-            summary.update(exit_code=exit_code, outcome=reason)
-            self.write_outputs(monitor, summary)
+            if monitor is not None:
+                summary = monitor.summary(wall_time_s=time.monotonic() - self.started_wall)
+                summary.update(exit_code=exit_code, outcome=reason)
+                self.write_outputs(monitor, summary)
             node.destroy_node()
             rclpy.try_shutdown()
         print(f'bringup: {reason}', flush=True)
@@ -310,18 +344,30 @@ class Bringup:
         return node.create_publisher(PoseStamped, '/goal_pose', latched)
 
     def wait_for_graph(self, node, timeout=60.0):
-        """Wait until every started node is visible in the graph (discovery, not a fixed sleep)."""
-        expected = {spec.name for spec in self.specs}
-        deadline = time.monotonic() + timeout
-        while not expected <= set(node.get_node_names()):
+        """Wait until every started node, and with --role the other half's, is visible in the graph
+        (discovery, not a fixed sleep). The other half may start later: it is waited for without a limit,
+        and named every WAIT_REPORT_S."""
+        own, peers = {spec.name for spec in self.specs}, set(self.peers)
+        deadline, report = time.monotonic() + timeout, time.monotonic() + WAIT_REPORT_S
+        while True:
+            names = set(node.get_node_names())
+            if own | peers <= names:
+                break
             self.check_alive()
             if self.stop_requested:
                 raise SystemExit(f'stopped by {self.stop_requested} while starting')
-            if time.monotonic() > deadline:
-                raise SystemExit(f'nodes not discovered after {timeout:.0f} s: '
-                                 f'{", ".join(sorted(expected - set(node.get_node_names())))}')
+            if not own <= names and time.monotonic() > deadline:
+                raise SystemExit(f'nodes not discovered after {timeout:.0f} s: {", ".join(sorted(own - names))}')
+            if own <= names and time.monotonic() > report:
+                report = time.monotonic() + WAIT_REPORT_S
+                other = ROLES[1 - ROLES.index(self.args.role)]
+                print(f'bringup: waiting for the {other} half on the other host: {", ".join(sorted(peers - names))} '
+                      f'not discovered yet (start it there with --role {other} and {self.discovery_text()}; '
+                      f'docs/deployment.md says what to check)', flush=True)
             rclpy.spin_once(node, timeout_sec=0.1)
-        print(f'bringup: graph up after {time.monotonic() - self.started_wall:.1f} s', flush=True)
+        print(f'bringup: graph up after {time.monotonic() - self.started_wall:.1f} s'
+              + (f' (the {ROLES[1 - ROLES.index(self.args.role)]} half included)' if self.args.role else ''),
+              flush=True)
 
     def check_alive(self):
         dead = self.dead_node()
@@ -331,11 +377,23 @@ class Bringup:
             raise SystemExit(f'node {dead.spec.name} died with exit code {dead.popen.returncode}; '
                              f'robot stopped. Its last log lines:\n{last}')
 
-    def supervise(self, node, monitor):
+    def serve_robot_half(self, node, link, stop_publisher):
+        """The robot half: keep the robot's nodes up until Ctrl-C/SIGTERM; when the workstation half goes
+        silent, command zero (the simulator's and the bridge's own watchdogs stop the robot too)."""
+        while True:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            self.check_alive()
+            if self.stop_requested:
+                return EXIT_REACHED, f'stopped by {self.stop_requested}'
+            if link.check() == 'lost':
+                self.stop_robot(stop_publisher)
+
+    def supervise(self, node, monitor, link):
         last_progress = 0.0
         while True:
             rclpy.spin_once(node, timeout_sec=0.05)
             self.check_alive()
+            link.check()
             if self.stop_requested:
                 return EXIT_REACHED, f'stopped by {self.stop_requested}'
             elapsed = time.monotonic() - self.started_wall
@@ -370,6 +428,44 @@ class Bringup:
         except ValueError as error:
             print(f'bringup: no report.png: {error}', file=sys.stderr)
         print(f'bringup: run directory {self.run_dir}', flush=True)
+
+
+class LinkWatch:
+    """With --role: whether the other half still talks, from a topic it always publishes (the controller's
+    /cmd_vel_nav at its control rate; the robot's /scan at 10 Hz). One line when it goes silent for
+    LINK_TIMEOUT_S and one when it is back."""
+
+    TOPICS = {'robot': ('/cmd_vel_nav', Twist), 'workstation': ('/scan', LaserScan)}
+
+    def __init__(self, node, role, peers):
+        self.role, self.peers, self.last = role, peers, None
+        self.lost = False
+        if role:
+            topic, kind = self.TOPICS[role]
+            self.topic = topic
+            node.create_subscription(kind, topic, self._heard, qos_profile_sensor_data)
+
+    def _heard(self, _msg):
+        self.last = time.monotonic()
+
+    def check(self):
+        """'lost' once when the other half falls silent, 'back' once when it returns, else None."""
+        if self.last is None:
+            return None
+        silent = time.monotonic() - self.last
+        if silent > LINK_TIMEOUT_S and not self.lost:
+            self.lost = True
+            stops = ('zero velocity commanded; the robot node\'s own command watchdog stops it as well'
+                     if self.role == 'robot' else 'the controller holds still on a stale pose, and the robot '
+                     'half stops the robot')
+            print(f'bringup: lost the other half ({", ".join(self.peers)}): no {self.topic} for {silent:.1f} s '
+                  f'(> {LINK_TIMEOUT_S:g} s); {stops}', flush=True)
+            return 'lost'
+        if silent <= LINK_TIMEOUT_S and self.lost:
+            self.lost = False
+            print(f'bringup: the other half is back ({self.topic} again)', flush=True)
+            return 'back'
+        return None
 
 
 def main(argv=None):

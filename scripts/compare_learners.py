@@ -23,9 +23,11 @@ Example: python scripts/compare_learners.py --seeds 200 --json out.json --plot d
 bench_planner() is the `planner` section of scripts/bench.py.
 """
 import argparse
+import concurrent.futures
 import dataclasses
 import json
 import math
+import multiprocessing
 import os
 import re
 import subprocess
@@ -36,9 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
-from nao_foql_planner.boards import random_problem
 from nao_foql_planner.checkerboard import build_board
-from nao_foql_planner.comparison import summarise, summarise_boards
+from nao_foql_planner.comparison import compare_generated_board, summarise, summarise_boards
 from nao_foql_planner.config import PlannerConfig
 from nao_foql_planner.exact import astar_path
 from nao_foql_planner.fis import PAPER_FIS
@@ -173,14 +174,24 @@ class ProgressBar:
     def __init__(self, total: int, width: int = 30):
         self.total, self.width, self.done, self.began = total, width, 0, time.perf_counter()
 
-    def advance(self, label: str):
-        self.done += 1
+    def advance(self, label: str, count: int = 1):
+        self.done += count
         filled = round(self.width * self.done / self.total)
         elapsed = time.perf_counter() - self.began
         sys.stderr.write(f'\r[{"#" * filled}{"." * (self.width - filled)}] {self.done}/{self.total} seeds  {label:12s} {elapsed:6.1f} s')
         if self.done == self.total:
             sys.stderr.write('\n')
         sys.stderr.flush()
+
+
+def seeds_progress(bar: ProgressBar, label: str):
+    """A run_seeds progress callback (cumulative seeds done) that advances the bar by what is new."""
+    reported = [0]
+
+    def progress(done):
+        bar.advance(label, done - reported[0])
+        reported[0] = done
+    return progress
 
 
 def format_table(summary: dict, checkpoints: tuple[int, ...]) -> str:
@@ -248,21 +259,24 @@ def write_json(path: Path, summary: dict) -> None:
 
 
 def compare_on_boards(args, algorithms: list[str], checkpoints: tuple[int, ...], config: PlannerConfig) -> int:
-    """--boards random:N: every learner with every seed on each generated board."""
+    """--boards random:N: every learner with every seed on each generated board (--jobs: boards shared out
+    over processes, put back in board order)."""
     bar = ProgressBar(len(algorithms) * args.seeds * args.boards)
-    runs = {name: [] for name in algorithms}
-    boards = []
-    for index in range(args.boards):
-        points, robot, goal = random_problem(index, config)
-        board = build_board(points, robot, goal, config)
-        optimum = optimal_steps(board)
-        reference = reference_row(board)
-        assert reference['path_steps'] == optimum, f'board {index}: astar {reference["path_steps"]}, referee {optimum}'
-        boards.append({'seed': index, 'states': board.n_states, 'danger_states': int(board.danger.sum()),
-                       'optimal_steps': optimum, 'astar_plan_ms': round(reference['plan_ms'], 3)})
-        for name in algorithms:
-            runs[name].append((run_seeds(board, name, range(args.seeds), args.episodes,
-                                         progress=lambda _done, name=name: bar.advance(name)), optimum))
+    work = [(index, algorithms, args.seeds, args.episodes, config) for index in range(args.boards)]
+    if args.jobs > 1:
+        context = multiprocessing.get_context('fork')
+        with concurrent.futures.ProcessPoolExecutor(max_workers=args.jobs, mp_context=context) as pool:
+            results = []
+            for result in pool.map(compare_generated_board, *zip(*work)):
+                bar.advance('boards', len(algorithms) * args.seeds)
+                results.append(result)
+    else:
+        results = []
+        for item in work:
+            results.append(compare_generated_board(*item))
+            bar.advance('boards', len(algorithms) * args.seeds)
+    boards = [described for described, _ in results]
+    runs = {name: [board_runs[name] for _, board_runs in results] for name in algorithms}
     summary = {'boards': f'random:{args.boards}', 'seeds': args.seeds, 'episodes': args.episodes,
                'algorithms': {name: summarise_boards(board_runs, checkpoints) for name, board_runs in runs.items()},
                'board_list': boards,
@@ -290,6 +304,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--trigger-distance', type=float, default=0.35, help='d_ro that starts the avoidance [m]')
     parser.add_argument('--obstacle-range', type=float, default=1.5, help='obstacle points within this distance of the robot [m]')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE', help='PlannerConfig override, e.g. collision=bounce')
+    parser.add_argument('--jobs', type=int, default=1,
+                        help='processes to share the seeds (the boards with --boards) out over; same results')
     parser.add_argument('--json', type=Path, help='write the results here')
     parser.add_argument('--plot', type=Path, help='write the figures (PNG) into this directory')
     args = parser.parse_args(argv)
@@ -299,6 +315,8 @@ def main(argv: list[str] | None = None) -> int:
     checkpoints = tuple(int(n) for n in args.checkpoints.split(','))
     if unknown or not algorithms:
         parser.error(f'--algorithms: unknown {unknown}, expected a subset of {list(ALGORITHMS)}')
+    if args.jobs < 1:
+        parser.error('--jobs must be >= 1')
     if args.seeds < 1 or args.episodes < 1 or any(not 1 <= n <= args.episodes for n in checkpoints):
         parser.error('--seeds and --episodes must be >= 1 and every checkpoint within 1..episodes')
     config = PlannerConfig(**parse_overrides(args.set))
@@ -327,7 +345,7 @@ def main(argv: list[str] | None = None) -> int:
     runs = {}
     for name in algorithms:
         runs[name] = run_seeds(board, name, range(args.seeds), args.episodes, keep_paths_at=checkpoints,
-                               progress=lambda _done, name=name: bar.advance(name))
+                               progress=seeds_progress(bar, name), jobs=args.jobs)
     summary = {
         'scenario': scenario.name, 'optimal_steps': optimum, 'seeds': args.seeds, 'episodes': args.episodes,
         'algorithms': {name: summarise(run, optimum, checkpoints) for name, run in runs.items()},

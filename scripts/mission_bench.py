@@ -15,11 +15,13 @@ map_update_ms_p99 (the obstacle monitor's own measure of its map updates, worst 
 which the safety stop fired on an obstacle), runs. Totals over everything carry no scenario prefix;
 `<algorithm>.alert_to_path_ms_p50/p99` are each planner's over all its runs.
 
-    python scripts/mission_bench.py --seeds 10 [--scenarios NAME ...] [--factors 1 0] [--json PATH]
+    python scripts/mission_bench.py --seeds 10 [--scenarios NAME ...] [--factors 1 0] [--jobs N] [--json PATH]
 """
 import argparse
+import concurrent.futures
 import json
 import os
+import queue
 import re
 import statistics
 import subprocess
@@ -91,29 +93,44 @@ def figures(runs, expected):
     }
 
 
-def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTORS, log=None):
-    """Every scenario x learner x seed x factor; the flat figures (module docstring)."""
+def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTORS, log=None, jobs=1):
+    """Every scenario x learner x seed x factor; the flat figures (module docstring). With jobs > 1 that many
+    missions run at once, each in its own ROS domain (their results are collected in the same order; at a
+    real-time factor of 1 the extra load can change an outcome, so the bench's figures come from jobs = 1)."""
     scenarios = scenarios or shipped_scenarios()
-    domain_id = 60 + os.getpid() % 30
+    free_domains = queue.Queue()
+    for offset in range(jobs):
+        free_domains.put(60 + (os.getpid() + 7 * offset) % 30)
     result, everything = {}, []
-    with tempfile.TemporaryDirectory(prefix='nao_foql_mission_bench_') as work_dir:
+
+    def one(scenario, algorithm, seed, factor, work_dir):
+        domain_id = free_domains.get()
+        try:
+            run = run_mission(scenario, algorithm, seed, factor, work_dir, domain_id)
+        finally:
+            free_domains.put(domain_id)
+        run.update(scenario=scenario, algorithm=algorithm, seed=seed, factor=factor)
+        return run
+
+    with tempfile.TemporaryDirectory(prefix='nao_foql_mission_bench_') as work_dir, \
+            concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
         for scenario in scenarios:
             expected = load_scenario(scenario).expected
             for factor in factors:
+                futures = [pool.submit(one, scenario, algorithm, seed, factor, work_dir)
+                           for algorithm in algorithms for seed in range(seeds)]
                 runs = []
-                for algorithm in algorithms:
-                    for seed in range(seeds):
-                        run = run_mission(scenario, algorithm, seed, factor, work_dir, domain_id)
-                        run.update(scenario=scenario, algorithm=algorithm, seed=seed, factor=factor)
-                        runs.append(run)
-                        if log is not None:
-                            log.write(json.dumps(run) + '\n')
-                            log.flush()
-                        print(f'mission bench: {scenario} {algorithm} seed {seed} rtf {factor:g}: exit '
-                              f'{run["exit_code"]} (expected {EXPECTED_EXIT[expected]}), '
-                              f'{run.get("sim_time_s") or float("nan"):.1f} s sim, clearance '
-                              f'{run.get("min_clearance_m") or float("nan"):.3f} m: {run["last_line"][:100]}',
-                              file=sys.stderr, flush=True)
+                for future in futures:
+                    run = future.result()
+                    runs.append(run)
+                    if log is not None:
+                        log.write(json.dumps(run) + '\n')
+                        log.flush()
+                    print(f'mission bench: {scenario} {run["algorithm"]} seed {run["seed"]} rtf {factor:g}: exit '
+                          f'{run["exit_code"]} (expected {EXPECTED_EXIT[expected]}), '
+                          f'{run.get("sim_time_s") or float("nan"):.1f} s sim, clearance '
+                          f'{run.get("min_clearance_m") or float("nan"):.3f} m: {run["last_line"][:100]}',
+                          file=sys.stderr, flush=True)
                 for name, value in figures(runs, expected).items():
                     result[f'{scenario}.rtf{factor:g}.{name}'] = value
                 everything += [(run, expected) for run in runs]
@@ -138,9 +155,12 @@ def main():
     parser.add_argument('--factors', nargs='+', type=float, default=list(FACTORS))
     parser.add_argument('--json', type=Path, help='write the figures here')
     parser.add_argument('--runs', type=Path, help='append every run\'s summary here (JSON lines)')
+    parser.add_argument('--jobs', type=int, default=1, help='missions at once, each in its own ROS domain')
     args = parser.parse_args()
+    if args.jobs < 1:
+        parser.error('--jobs must be >= 1')
     log = open(args.runs, 'a') if args.runs else None
-    result = bench_mission(args.seeds, tuple(args.algorithms), args.scenarios, tuple(args.factors), log)
+    result = bench_mission(args.seeds, tuple(args.algorithms), args.scenarios, tuple(args.factors), log, args.jobs)
     text = json.dumps(result, indent=2)
     if args.json:
         args.json.write_text(text + '\n')

@@ -113,3 +113,20 @@ def test_figures_are_written(tmp_path, paper_board):
                plot_path_steps(runs, 21, tmp_path / 'd.png'), plot_tentative_steps(runs, tmp_path / 'e.png')]
     for png in written:
         assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+@pytest.mark.parametrize('mode', [['--seeds', '6', '--episodes', '30', '--checkpoints', '10,30'],
+                                  ['--boards', 'random:4', '--seeds', '2', '--episodes', '30', '--checkpoints', '25']])
+def test_jobs_share_the_work_out_and_change_no_result(compare_learners, tmp_path, mode):
+    results = []
+    for jobs in ('1', '3'):
+        out = tmp_path / f'jobs{jobs}.json'
+        assert compare_learners.main(mode + ['--jobs', jobs, '--json', str(out)]) == 0
+        result = json.loads(out.read_text())
+        result.get('reference', {}).pop('plan_ms', None)  # timings, not results
+        for board in result.get('board_list', []):
+            board.pop('astar_plan_ms')
+        results.append(result)
+    assert results[0] == results[1]
+    with pytest.raises(SystemExit):
+        compare_learners.main(['--jobs', '0'])

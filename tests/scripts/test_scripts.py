@@ -1,9 +1,11 @@
 """The user-facing scripts: started with another Python, and topic_echo printing a latched topic."""
+import json
 import os
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
@@ -71,3 +73,32 @@ def test_bringup_offers_every_planner_the_node_accepts():
     offered = next(ast.literal_eval(node.value) for node in tree.body if isinstance(node, ast.Assign)
                    and any(getattr(target, 'id', None) == 'ALGORITHMS' for target in node.targets))
     assert offered == PLANNERS
+
+
+def test_mission_bench_jobs_run_missions_at_once_in_domains_of_their_own(monkeypatch):
+    """With --jobs the same missions run, their runs come back in the same order, and no two missions that
+    overlap in time share a ROS domain."""
+    import threading
+    import mission_bench
+    active, lock, overlaps = {}, threading.Lock(), []
+
+    def fake_run(scenario, algorithm, seed, factor, work_dir, domain_id):
+        with lock:
+            overlaps.append(domain_id in active.values())
+            active[threading.get_ident()] = domain_id
+        threading.Event().wait(0.01 * (seed % 3))  # missions of different lengths
+        with lock:
+            del active[threading.get_ident()]
+        return {'exit_code': 0, 'reached_goal': True, 'collisions': 0, 'min_clearance_m': 0.3 + seed / 100,
+                'time_to_goal_s': 30.0 + seed, 'alert_to_path_ms': [float(seed)], 'map_update_ms_p99': 1.0,
+                'last_line': f'{algorithm} {seed}'}
+
+    monkeypatch.setattr(mission_bench, 'run_mission', fake_run)
+    logs = []
+    for jobs in (1, 3):
+        log = __import__('io').StringIO()
+        figures = mission_bench.bench_mission(seeds=4, algorithms=('foql', 'astar'), scenarios=['paper_two_obstacles'],
+                                              factors=(0.0,), log=log, jobs=jobs)
+        logs.append((log.getvalue().splitlines(), json.dumps(figures, sort_keys=True)))  # NaN-safe
+    assert logs[0] == logs[1] and not any(overlaps)
+    assert json.loads(logs[0][1])['astar.alert_to_path_ms_p99'] == pytest.approx(2.97)

@@ -1,7 +1,14 @@
 """Statistics of a learner comparison over many seeds (the numbers of the paper's Fig. 9 and section 4)."""
+import time
+
 import numpy as np
 
-from nao_foql_planner.learner import SeedRuns, episodes_to_optimal
+from nao_foql_planner.boards import random_problem
+from nao_foql_planner.checkerboard import build_board
+from nao_foql_planner.config import PlannerConfig
+from nao_foql_planner.exact import astar_path
+from nao_foql_planner.learner import SeedRuns, episodes_to_optimal, run_seeds
+from nao_foql_planner.referee import optimal_steps
 
 
 def quantile_or_none(values: list[float], q: float) -> float | None:
@@ -59,3 +66,19 @@ def summarise_boards(runs: list[tuple[SeedRuns, int]], checkpoints: tuple[int, .
             'optimal_by': {str(n): float(np.mean(np.array(late) <= n)) for n in checkpoints},
             'reach_fraction': {str(n): float(reached[:, n - 1].mean()) for n in checkpoints},
             'tentative_steps_mean': {str(n): float(steps[:, :n].mean()) for n in checkpoints}}
+
+
+def compare_generated_board(index: int, algorithms: list[str], seeds: int, episodes: int,
+                            config: PlannerConfig = PlannerConfig()) -> tuple[dict, dict]:
+    """Generated board `index` (boards.random_problem): (its description with astar's time, {learner:
+    (SeedRuns of seeds 0..seeds-1, optimal steps)}). A module function, so processes can share boards out."""
+    board = build_board(*random_problem(index, config), config)
+    optimum = optimal_steps(board)
+    began = time.perf_counter()
+    exact = astar_path(board)
+    astar_ms = (time.perf_counter() - began) * 1e3
+    if exact is None or len(exact) - 1 != optimum:
+        raise AssertionError(f'board {index}: astar {exact and len(exact) - 1}, referee {optimum}')
+    described = {'seed': index, 'states': board.n_states, 'danger_states': int(board.danger.sum()),
+                 'optimal_steps': optimum, 'astar_plan_ms': round(astar_ms, 3)}
+    return described, {name: (run_seeds(board, name, range(seeds), episodes), optimum) for name in algorithms}

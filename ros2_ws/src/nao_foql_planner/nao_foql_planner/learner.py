@@ -216,21 +216,28 @@ class SeedRuns:
 
 
 def run_seeds(board: Board, algorithm: str | Algorithm, seeds: Sequence[int], episodes: int,
-              keep_paths_at: Sequence[int] = (), progress: Callable[[int], None] | None = None) -> SeedRuns:
+              keep_paths_at: Sequence[int] = (), progress: Callable[[int], None] | None = None,
+              jobs: int = 1) -> SeedRuns:
     """Learn for `episodes` episodes with every seed; record the steps of each episode and the greedy path after it.
 
     path_steps[s, e] is the number of steps of seed s's greedy path after episode e + 1, or -1 if that
     path does not reach the target safely. paths_at[N] holds every seed's GreedyPath after N episodes.
-    `progress(seeds_done)` is called after each seed.
+    `progress(seeds_done)` is called after each seed (after each process's share with jobs > 1). With
+    jobs > 1 the seeds are shared out over that many processes; each seed runs alone as always, so the
+    result is the same as with jobs = 1.
     """
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f'episodes must be an integer >= 1, got {episodes!r}')
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f'jobs must be an integer >= 1, got {jobs!r}')
     seeds = tuple(seeds)
     if not seeds:
         raise ValueError('seeds must hold at least one seed, got none')
     bad = [n for n in keep_paths_at if not 1 <= n <= episodes]
     if bad:
         raise ValueError(f'keep_paths_at must lie in [1, episodes={episodes}], got {bad!r}')
+    if jobs > 1 and len(seeds) > 1:
+        return _run_seeds_in_processes(board, algorithm, seeds, episodes, tuple(keep_paths_at), progress, jobs)
     steps = np.zeros((len(seeds), episodes), dtype=int)
     path_steps = np.zeros((len(seeds), episodes), dtype=int)
     paths_at = {n: [] for n in keep_paths_at}
@@ -246,6 +253,27 @@ def run_seeds(board: Board, algorithm: str | Algorithm, seeds: Sequence[int], ep
             progress(row + 1)
     return SeedRuns(algorithm=get_algorithm(algorithm).name, seeds=seeds, steps_per_episode=steps,
                     path_steps=path_steps, paths_at=paths_at)
+
+
+def _run_seeds_in_processes(board, algorithm, seeds, episodes, keep_paths_at, progress, jobs) -> SeedRuns:
+    """run_seeds with the seeds split into `jobs` consecutive shares, one process each (forked: the board
+    and the compiled loops are inherited), put back together in seed order."""
+    import concurrent.futures
+    import multiprocessing
+    shares = [tuple(int(seed) for seed in share) for share in np.array_split(np.array(seeds), min(jobs, len(seeds)))]
+    context = multiprocessing.get_context('fork')
+    with concurrent.futures.ProcessPoolExecutor(max_workers=len(shares), mp_context=context) as pool:
+        futures = [pool.submit(run_seeds, board, algorithm, share, episodes, keep_paths_at) for share in shares]
+        done = 0
+        for future in concurrent.futures.as_completed(futures):
+            done += len(future.result().seeds)
+            if progress is not None:
+                progress(done)
+        parts = [future.result() for future in futures]
+    return SeedRuns(algorithm=parts[0].algorithm, seeds=seeds,
+                    steps_per_episode=np.vstack([part.steps_per_episode for part in parts]),
+                    path_steps=np.vstack([part.path_steps for part in parts]),
+                    paths_at={n: [path for part in parts for path in part.paths_at[n]] for n in keep_paths_at})
 
 
 def episodes_to_optimal(path_steps: np.ndarray, optimal_steps: int) -> list[int | None]:
