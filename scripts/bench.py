@@ -28,6 +28,7 @@ SECTIONS = {
     'map': 'nao_foql_planner.local_map_benchmark:bench_local_map',
     'sim_lockstep': 'nao_foql_sim.lockstep_bench:bench_lockstep',
     'bridge': 'bridge_bench:bench_bridge',
+    'network': 'network_bench:bench_network',
 }
 
 

@@ -293,7 +293,8 @@ class Bringup:
         signal.signal(signal.SIGTERM, self._request_stop)
         # bringup handles SIGINT/SIGTERM itself (stop the robot, then the nodes, then write the report).
         rclpy.init(domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO)
-        node = rclpy.create_node('bringup', parameter_overrides=[
+        # Each half's own name, so that a graph split over two hosts shows which bringup is which.
+        node = rclpy.create_node(f'bringup_{self.args.role}' if self.args.role else 'bringup', parameter_overrides=[
             rclpy.parameter.Parameter('use_sim_time', value=self.args.robot == 'sim')])
         # The robot half judges nothing: the mission, and the traffic its monitor reads, stay on the workstation.
         monitor = None if self.args.role == 'robot' else MissionMonitor(node, self.scenario)

@@ -4,6 +4,10 @@ The robot half (`bringup.py --role robot`: the simulator and the safety stop) ru
 workstation half (`--role workstation`: FastSLAM, the monitor, the planner, the controller and the mission)
 in namespace b. Fast DDS is forced onto UDPv4 (FASTDDS_BUILTIN_TRANSPORTS), and the veth's byte counters show
 that the traffic crossed. Where namespaces cannot be made the tests are skipped with the reason.
+
+The degraded-link tests take 40-110 s each and are marked `missions` (`make test-missions`; the network
+bench, `scripts/bench.py --only network`, runs the same missions at every rate and loss); the others run in
+`make test` (about 80 s together).
 """
 import json
 import os
@@ -126,6 +130,7 @@ def test_two_hosts_each_half_waits_for_the_other_and_a_lost_half_stops_the_robot
     try:
         workstation.wait_for_log('waiting for the robot half on the other host: nao_sim, safety_stop', 60)
         robot = Half(hosts, 'a', 'robot', tmp_path)
+        robot.wait_for_log('graph up', 60)
         workstation.wait_for_log('phase=walking', 120)
         hosts.set_link(False)
         robot.wait_for_log('lost the other half (fastslam, obstacle_monitor, foql_planner, fpi_controller)', 30)
@@ -140,3 +145,19 @@ def test_two_hosts_each_half_waits_for_the_other_and_a_lost_half_stops_the_robot
         workstation.stop()
         if robot is not None:
             assert robot.stop() == 0, robot.log()[-4000:]
+
+
+@pytest.mark.missions  # 40-110 s each at a real-time factor of 1: `make test-missions`, and the network bench
+@pytest.mark.parametrize('rate, loss_percent', [('5mbit', 0), ('5mbit', 3)])
+def test_two_hosts_over_a_degraded_link_still_reach_the_goal(hosts, tmp_path, rate, loss_percent):
+    """A bandwidth cap (tbf) and random loss (nftables) on both ends; delay and jitter cannot be emulated here
+    (no netem). The mission reaches the goal with 0 collisions, at the real-time factor of a real robot."""
+    if loss_percent:
+        reason = two_hosts.drop_unavailable_reason()
+        if reason:
+            pytest.skip(reason)
+        hosts.drop_randomly(loss_percent)
+    hosts.limit_rate(rate)
+    code, summary, crossed, (_robot, workstation) = run_split_mission(
+        hosts, tmp_path, ('--real-time-factor', '1'), ('--real-time-factor', '1'))
+    assert_safe_arrival(code, summary, workstation.log())
