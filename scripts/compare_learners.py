@@ -101,7 +101,8 @@ def bench_planner(plans: int = 200, seeds: int = 200, episodes: int = 150, board
 
     plan_ms_p50/p99 (FOQL) and, per planner, plan_ms_p50/p99.<name>: one whole plan as the node makes it
     (board, learning to a stable path or 200 episodes, path), over `plans` plans with seeds 0..; multi_seed_s:
-    the wall time of seeds x episodes x the paper's three learners; loop_compile_s: compiling the learning
+    the wall time of seeds x episodes x the paper's three learners, multi_seed_s_jobs2 the same shared out
+    over 2 processes (--jobs 2) and multi_seed_jobs2_speedup the ratio; loop_compile_s: compiling the learning
     loops into an empty numba cache (a fresh install), loop_load_s: a later start, loading them (both in a
     new process: import and warm-up); foql_plus_*: its episodes to an optimal path that stays so, over
     `seeds` seeds on the paper board and over `boards` generated boards (seed = board), the fraction
@@ -120,6 +121,11 @@ def bench_planner(plans: int = 200, seeds: int = 200, episodes: int = 150, board
     for name in PAPER_ALGORITHMS:
         run_seeds(board, name, range(seeds), episodes)
     figures['multi_seed_s'] = time.perf_counter() - began
+    began = time.perf_counter()
+    for name in PAPER_ALGORITHMS:
+        run_seeds(board, name, range(seeds), episodes, jobs=2)
+    figures['multi_seed_s_jobs2'] = time.perf_counter() - began
+    figures['multi_seed_jobs2_speedup'] = figures['multi_seed_s'] / figures['multi_seed_s_jobs2']
     figures.update(loop_start_times())
     optimum = optimal_steps(board)
     runs = run_seeds(board, 'foql_plus', range(seeds), 40)

@@ -6,11 +6,13 @@ Two network namespaces joined by a veth pair (two_hosts.py), the robot half (`br
 simulator and the safety stop) in one, the workstation half in the other, Fast DDS on UDPv4, missions at a
 real-time factor of 1 (the rates of a real robot). Figures:
 
-- `<topic>.bytes_per_s`: serialized payload per second of every topic that crosses the link (published on
-  one side, read on the other), measured by a probe on the workstation side; `scan_latency_ms_p50/p99`:
-  from the simulator's publication of a scan to its reception across the link (DDS timestamps, one clock);
-- `link_robot_to_workstation_bytes_per_s` / `link_workstation_to_robot_bytes_per_s`: everything the veth
-  carried (RTPS headers, discovery, acknowledgements, and the probe's own copies of the topics it reads);
+- `<topic>.bytes_per_s` / `.messages_per_s`: serialized payload and messages per second, while the topic
+  flows, of every topic that crosses the link (published on one side, read on the other), measured by a
+  probe on the workstation side over an uncapped veth; `scan_latency_ms_p50/p99`: from the simulator's
+  publication of a scan to the probe's reception across the link (DDS timestamps, one clock);
+- `rate_<R>mbit_link_robot_to_workstation_bytes_per_s` / `..._workstation_to_robot_...`: everything the
+  veth carried over the mission's wall time, start-up included (RTPS headers, discovery, acknowledgements),
+  without the probe, and `rate_<R>mbit_time_to_goal_s`;
 - `rate_<R>mbit_reached`: 1 if the mission reached its goal with 0 collisions over a link capped at R
   Mbit/s (tbf on both ends), for R = 5, 2, 1, 0.5, 0.25; `min_rate_mbit_reached`: the smallest of those;
 - `loss_<P>pct_reached` (with the `nft` command): the same at 5 Mbit/s with P % of the packets dropped at
@@ -107,7 +109,7 @@ def probe(out_path: Path, discover_period_s: float = 0.5):
     signal.signal(signal.SIGINT, lambda *_: stop.append(True))
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('network_probe')
-    counts, latencies, subscribed, began = {}, [], {}, time.monotonic()
+    counts, latencies, subscribed = {}, [], {}  # topic -> (bytes, messages, first and last time)
 
     def crossing(topic):
         """Published by one half and read by the other (names of the nodes, from the graph)."""
@@ -117,7 +119,9 @@ def probe(out_path: Path, discover_period_s: float = 0.5):
 
     def counter(topic):
         def heard(data, info):
-            counts[topic] = counts.get(topic, 0) + len(data)
+            now = time.monotonic()
+            total, messages, first, _last = counts.get(topic, (0, 0, now, now))
+            counts[topic] = (total + len(data), messages + 1, first, now)
             if topic == '/scan':
                 latencies.append((info['received_timestamp'] - info['source_timestamp']) * 1e-6)
         return heard
@@ -132,8 +136,11 @@ def probe(out_path: Path, discover_period_s: float = 0.5):
                     subscribed[topic] = node.create_subscription(message_class(types[0]), topic, counter(topic),
                                                                  subscription_qos(infos), raw=True)
         rclpy.spin_once(node, timeout_sec=0.05)
-    duration = time.monotonic() - began
-    out_path.write_text(json.dumps({'duration_s': duration, 'bytes': counts, 'scan_latency_ms': latencies}))
+    out_path.write_text(json.dumps({'topics': {topic: {'bytes_per_s': total / max(last - first, 1e-9),
+                                                        'messages_per_s': (messages - 1) / max(last - first, 1e-9),
+                                                        'bytes_per_message': total / messages}
+                                               for topic, (total, messages, first, last) in counts.items()},
+                                    'scan_latency_ms': latencies}))
     node.destroy_node()
     rclpy.try_shutdown()
 
@@ -152,18 +159,16 @@ def bench_network() -> dict:
     with tempfile.TemporaryDirectory(prefix='nao_foql_network_') as work:
         work = Path(work)
         with two_hosts.TwoHosts() as hosts:
-            hosts.limit_rate('5mbit')
-            run_dir = work / 'probe'
+            run_dir = work / 'probe'  # no cap: what the graph sends, and the scan's latency over the veth
             run_dir.mkdir()
             run = split_mission(hosts, run_dir, work / 'probe.json')
             measured = json.loads((work / 'probe.json').read_text())
-            for topic, size in sorted(measured['bytes'].items()):
-                figures[f'{topic}.bytes_per_s'] = size / run['wall_s']
+            for topic, rates in sorted(measured['topics'].items()):
+                figures[f'{topic}.bytes_per_s'] = rates['bytes_per_s']
+                figures[f'{topic}.messages_per_s'] = rates['messages_per_s']
             figures['scan_latency_ms_p50'] = percentile(measured['scan_latency_ms'], 50)
             figures['scan_latency_ms_p99'] = percentile(measured['scan_latency_ms'], 99)
-            figures['link_robot_to_workstation_bytes_per_s'] = run['robot_to_workstation_bytes'] / run['wall_s']
-            figures['link_workstation_to_robot_bytes_per_s'] = run['workstation_to_robot_bytes'] / run['wall_s']
-            figures['rate_5mbit_with_probe_reached'] = float(reached(run))
+            figures['probe_run_reached'] = float(reached(run))
             smallest = float('nan')
             for rate in RATES_MBIT:
                 hosts.limit_rate(f'{int(rate * 1000)}kbit')
@@ -173,6 +178,10 @@ def bench_network() -> dict:
                 figures[f'rate_{rate:g}mbit_reached'] = float(reached(run))
                 figures[f'rate_{rate:g}mbit_link_robot_to_workstation_bytes_per_s'] = \
                     run['robot_to_workstation_bytes'] / run['wall_s']
+                figures[f'rate_{rate:g}mbit_link_workstation_to_robot_bytes_per_s'] = \
+                    run['workstation_to_robot_bytes'] / run['wall_s']
+                figures[f'rate_{rate:g}mbit_time_to_goal_s'] = float(run['summary'].get('time_to_goal_s') or
+                                                                     float('nan'))
                 print(f'network bench: {rate:g} Mbit/s: exit {run["exit_code"]}, '
                       f'{run["summary"].get("outcome", "no summary")}', file=sys.stderr, flush=True)
                 if not reached(run):
