@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from nao_foql_planner.boards import random_problem
 from nao_foql_planner.checkerboard import build_board
 from nao_foql_planner.comparison import compare_generated_board, summarise, summarise_boards
 from nao_foql_planner.config import PlannerConfig
