@@ -457,8 +457,8 @@ class LinkWatch:
         if silent > LINK_TIMEOUT_S and not self.lost:
             self.lost = True
             stops = ('zero velocity commanded; the robot node\'s own command watchdog stops it as well'
-                     if self.role == 'robot' else 'the controller holds still on a stale pose, and the robot '
-                     'half stops the robot')
+                     if self.role == 'robot' else 'the robot half stops the robot (with a real robot the '
+                     'controller holds still on its stale pose as well)')
             print(f'bringup: lost the other half ({", ".join(self.peers)}): no {self.topic} for {silent:.1f} s '
                   f'(> {LINK_TIMEOUT_S:g} s); {stops}', flush=True)
             return 'lost'

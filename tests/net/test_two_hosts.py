@@ -135,11 +135,11 @@ def test_two_hosts_each_half_waits_for_the_other_and_a_lost_half_stops_the_robot
         hosts.set_link(False)
         robot.wait_for_log('lost the other half (fastslam, obstacle_monitor, foql_planner, fpi_controller)', 30)
         workstation.wait_for_log('lost the other half (nao_sim, safety_stop)', 30)
-        # Each watchdog as documented: the safety stop without commands, the simulator's command watchdog,
-        # and across the cut the controller on its stale pose.
+        # The watchdogs next to the robot, as documented: the safety stop without commands, the simulator's
+        # command watchdog. (The workstation's clock is the simulator's /clock: it stops with the link, so
+        # there its pose watchdog cannot fire; with a real robot's wall clock it would.)
         for log, text in ((robot.run_dir / 'safety_stop.log', 'no command on /cmd_vel_nav for more than'),
-                          (robot.run_dir / 'nao_sim.log', 'robot stopped by the watchdog'),
-                          (workstation.run_dir / 'fpi_controller.log', '/slam/pose is stale')):
+                          (robot.run_dir / 'nao_sim.log', 'robot stopped by the watchdog')):
             deadline = time.monotonic() + 30
             while text not in (log.read_text(errors='replace') if log.exists() else ''):
                 assert time.monotonic() < deadline, f'no {text!r} in {log}'
