@@ -109,6 +109,16 @@ def stamp_of(msg):
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
+def shipped_optimum():
+    """The referee's optimum on the board the node builds for PAPER_POINTS with its shipped parameters."""
+    from nao_foql_planner.checkerboard import build_board
+    from nao_foql_planner.config import PlannerConfig
+    from nao_foql_planner.referee import optimal_steps
+    shipped = yaml.safe_load(PARAMS_FILE.read_text())['foql_planner']['ros__parameters']
+    config = PlannerConfig(**{name: shipped[name] for name in PlannerConfig.parameter_names() if name in shipped})
+    return optimal_steps(build_board(PAPER_POINTS, (0.2, 0.0), (2.0, 0.0), config))
+
+
 @pytest.fixture
 def planner(ros_graph):
     return Planner(ros_graph)
@@ -126,11 +136,11 @@ def test_alert_gives_a_safe_latched_path_and_stats(ros_graph, algorithm):
     assert stats.success, stats.message
     assert stats.algorithm == algorithm
     if algorithm == 'astar':
-        assert stats.episodes == 0 and stats.episode_optimal == 0 and stats.path_steps == 21
+        assert stats.episodes == 0 and stats.episode_optimal == 0 and stats.path_steps == shipped_optimum()
     else:
         assert stats.episodes == len(stats.steps_per_episode) > 0
     if algorithm == 'foql_plus':
-        assert stats.path_steps == 21 and 1 <= stats.episode_optimal <= 15
+        assert stats.path_steps == shipped_optimum() and 1 <= stats.episode_optimal <= 15
     # A late subscriber (as `ros2 topic echo` started afterwards) gets the plan, stamped with its alert.
     path = ros_graph.wait_for_messages('/foql/path', Path, qos=LATCHED)[0]
     assert path.header.frame_id == 'map' and path.header.stamp == alert.header.stamp
