@@ -218,9 +218,12 @@ def test_the_twist_is_in_base_link_whatever_the_world_frame_is(start):
     while time.monotonic() < deadline:
         link.command(0.1, 0.0, 0.0)
         time.sleep(0.05)
-    twists = [twist for _, _, twist in recorder.odometry_samples[-6:]]
-    for twist in twists:
-        assert twist == pytest.approx((0.1, 0.0, 0.0), abs=0.005)
+    twists = np.array([twist for _, _, twist in recorder.odometry_samples[-6:]])
+    # The frame: straight ahead in base_link, not (0.1 cos 0.7, 0.1 sin 0.7) = (0.076, 0.064) of the turned world.
+    assert np.all(np.abs(twists[:, 1]) < 0.005) and np.all(np.abs(twists[:, 2]) < 0.005), twists
+    # The speed: a difference of poses 0.2 s apart stamped at the calls' midpoints, so a loaded machine's
+    # jitter shows in single samples (one CI run: 0.081); their median is the walk's 0.1 m/s.
+    assert float(np.median(twists[:, 0])) == pytest.approx(0.1, abs=0.01), twists
 
 
 def test_the_step_maxima_come_from_the_robot_and_cap_the_speed_limits(fake_robot, start):
