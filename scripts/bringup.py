@@ -78,6 +78,7 @@ ROLES = ('robot', 'workstation')
 to the laser it reads; the workstation half runs the rest and the mission (goal, verdict, report)."""
 WORKSTATION_NODES = ['fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller']
 LINK_TIMEOUT_S = 1.0    # no message from the other half for this long (wall): it is lost
+LINK_START_GRACE_S = 4.0  # after the other half is discovered, the time it has to be heard before that applies
 WAIT_REPORT_S = 5.0     # while waiting for the other half, say what is missing this often
 END_WHEN_REACHED = (EXIT_REACHED, EXIT_COLLISION)  # these end a run only with --until-goal; other outcomes always
 
@@ -261,6 +262,10 @@ class Bringup:
         self.stop_requested = None
         self.started_wall = time.monotonic()
 
+    @property
+    def other_role(self):
+        return ROLES[1 - ROLES.index(self.args.role)]
+
     def _request_stop(self, signum, _frame):
         self.stop_requested = signal.Signals(signum).name
 
@@ -308,6 +313,7 @@ class Bringup:
         try:
             self.start_nodes()
             self.wait_for_graph(node)
+            link.arm()
             if self.args.role == 'robot':
                 exit_code, reason = self.serve_robot_half(node, link, stop_publisher)
             else:
@@ -361,13 +367,13 @@ class Bringup:
                 raise SystemExit(f'nodes not discovered after {timeout:.0f} s: {", ".join(sorted(own - names))}')
             if own <= names and time.monotonic() > report:
                 report = time.monotonic() + WAIT_REPORT_S
-                other = ROLES[1 - ROLES.index(self.args.role)]
+                other = self.other_role
                 print(f'bringup: waiting for the {other} half on the other host: {", ".join(sorted(peers - names))} '
                       f'not discovered yet (start it there with --role {other} and {self.discovery_text()}; '
                       f'docs/deployment.md says what to check)', flush=True)
             rclpy.spin_once(node, timeout_sec=0.1)
         print(f'bringup: graph up after {time.monotonic() - self.started_wall:.1f} s'
-              + (f' (the {ROLES[1 - ROLES.index(self.args.role)]} half included)' if self.args.role else ''),
+              + (f' (the {self.other_role} half included)' if self.args.role else ''),
               flush=True)
 
     def check_alive(self):
@@ -386,7 +392,7 @@ class Bringup:
             self.check_alive()
             if self.stop_requested:
                 return EXIT_REACHED, f'stopped by {self.stop_requested}'
-            if link.check() == 'lost':
+            if link.newly_lost():
                 self.stop_robot(stop_publisher)
 
     def supervise(self, node, monitor, link):
@@ -394,7 +400,7 @@ class Bringup:
         while True:
             rclpy.spin_once(node, timeout_sec=0.05)
             self.check_alive()
-            link.check()
+            link.newly_lost()
             if self.stop_requested:
                 return EXIT_REACHED, f'stopped by {self.stop_requested}'
             elapsed = time.monotonic() - self.started_wall
@@ -440,33 +446,41 @@ class LinkWatch:
 
     def __init__(self, node, role, peers):
         self.role, self.peers, self.last = role, peers, None
-        self.lost = False
+        self.lost = self.heard = False
         if role:
             topic, kind = self.TOPICS[role]
             self.topic = topic
             node.create_subscription(kind, topic, self._heard, qos_profile_sensor_data)
 
     def _heard(self, _msg):
-        self.last = time.monotonic()
+        self.last, self.heard = time.monotonic(), True
 
-    def check(self):
-        """'lost' once when the other half falls silent, 'back' once when it returns, else None."""
+    def arm(self):
+        """The other half is discovered: from now it must be heard (its topics may match a little later, so the
+        first silence counts from LINK_START_GRACE_S on). A half never heard is lost like one that went quiet."""
+        if self.role and self.last is None:
+            self.last = time.monotonic() + LINK_START_GRACE_S
+
+    def newly_lost(self):
+        """True once when the other half falls silent; says so, and once more when it is back."""
         if self.last is None:
-            return None
+            return False
         silent = time.monotonic() - self.last
-        if silent > LINK_TIMEOUT_S and not self.lost:
-            self.lost = True
-            stops = ('zero velocity commanded; the robot node\'s own command watchdog stops it as well'
-                     if self.role == 'robot' else 'the robot half stops the robot (with a real robot the '
-                     'controller holds still on its stale pose as well)')
-            print(f'bringup: lost the other half ({", ".join(self.peers)}): no {self.topic} for {silent:.1f} s '
-                  f'(> {LINK_TIMEOUT_S:g} s); {stops}', flush=True)
-            return 'lost'
-        if silent <= LINK_TIMEOUT_S and self.lost:
+        if silent <= LINK_TIMEOUT_S:
+            if self.lost:
+                print(f'bringup: the other half is back ({self.topic} again)', flush=True)
             self.lost = False
-            print(f'bringup: the other half is back ({self.topic} again)', flush=True)
-            return 'back'
-        return None
+            return False
+        if self.lost:
+            return False
+        self.lost = True
+        stops = ('zero velocity commanded; the robot node\'s own command watchdog stops it as well'
+                 if self.role == 'robot' else 'the robot half stops the robot (with a real robot the '
+                 'controller holds still on its stale pose as well)')
+        silence = (f'no {self.topic} for {silent:.1f} s (> {LINK_TIMEOUT_S:g} s)' if self.heard else
+                   f'no {self.topic} at all since it was discovered')
+        print(f'bringup: lost the other half ({", ".join(self.peers)}): {silence}; {stops}', flush=True)
+        return True
 
 
 def main(argv=None):

@@ -24,6 +24,7 @@ bench_planner() is the `planner` section of scripts/bench.py.
 """
 import argparse
 import concurrent.futures
+import contextlib
 import dataclasses
 import json
 import math
@@ -40,11 +41,10 @@ import numpy as np
 
 from nao_foql_planner.boards import random_problem
 from nao_foql_planner.checkerboard import build_board
-from nao_foql_planner.comparison import compare_generated_board, summarise, summarise_boards
+from nao_foql_planner.comparison import compare_generated_board, exact_reference, summarise, summarise_boards
 from nao_foql_planner.config import PlannerConfig
-from nao_foql_planner.exact import astar_path
 from nao_foql_planner.fis import PAPER_FIS
-from nao_foql_planner.learner import ALGORITHMS, PAPER_ALGORITHMS, QLearner, episodes_to_optimal, run_seeds
+from nao_foql_planner.learner import ALGORITHMS, PAPER_ALGORITHMS, episodes_to_optimal, run_seeds
 from nao_foql_planner.planning import EXACT, PLANNERS, plan
 from nao_foql_planner.plots import (plot_fis_surface, plot_memberships, plot_optimal_by, plot_path_steps, plot_paths,
                                     plot_tentative_steps)
@@ -134,17 +134,12 @@ def bench_planner(plans: int = 200, seeds: int = 200, episodes: int = 150, board
     figures['foql_plus_paper_optimal_by_15_fraction'] = float(np.mean([n is not None and n <= 15 for n in first]))
     figures['foql_plus_paper_episodes_to_optimal_max'] = float(max(np.inf if n is None else n for n in first))
     figures['foql_plus_paper_tentative_steps_mean_15'] = float(runs.steps_per_episode[:, :15].mean())
-    on_boards, tentative, sweeps = [], [], []
+    on_boards, sweeps = [], []
     for index in range(boards):
         generated = build_board(*random_problem(index))
-        learner = QLearner(generated, 'foql_plus', index)
-        path_steps = []
-        for _ in range(60):
-            tentative.append(learner.run_episode())
-            path = learner.greedy_path()
-            path_steps.append(path.steps if path.reached else -1)
-        on_boards.append(episodes_to_optimal(np.array([path_steps]), optimal_steps(generated))[0])
-        sweeps.append(max(learner.replay_sweeps))
+        runs = run_seeds(generated, 'foql_plus', [index], 60)
+        on_boards.append(episodes_to_optimal(runs.path_steps, optimal_steps(generated))[0])
+        sweeps.append(int(runs.replay_sweeps.max()))
     figures['foql_plus_boards_optimal_by_25_fraction'] = float(np.mean([n is not None and n <= 25 for n in on_boards]))
     figures['foql_plus_boards_episodes_to_optimal_max'] = float(max(np.inf if n is None else n for n in on_boards))
     figures['foql_plus_replay_sweeps_max'] = float(max(sweeps))
@@ -243,14 +238,6 @@ def _cell(value, spec: str = '.0f') -> str:
     return 'never' if value is None else format(value, spec)
 
 
-def reference_row(board) -> dict:
-    """The exact baseline on the board: its path length and how long A* takes."""
-    began = time.perf_counter()
-    states = astar_path(board)
-    return {'algorithm': EXACT, 'path_steps': None if states is None else len(states) - 1,
-            'plan_ms': (time.perf_counter() - began) * 1e3}
-
-
 def parse_boards(text: str) -> int:
     """--boards random:N -> N."""
     kind, _, count = text.partition(':')
@@ -270,18 +257,13 @@ def compare_on_boards(args, algorithms: list[str], checkpoints: tuple[int, ...],
     over processes, put back in board order)."""
     bar = ProgressBar(len(algorithms) * args.seeds * args.boards)
     work = [(index, algorithms, args.seeds, args.episodes, config) for index in range(args.boards)]
-    if args.jobs > 1:
-        context = multiprocessing.get_context('fork')
-        with concurrent.futures.ProcessPoolExecutor(max_workers=args.jobs, mp_context=context) as pool:
-            results = []
-            for result in pool.map(compare_generated_board, *zip(*work)):
-                bar.advance('boards', len(algorithms) * args.seeds)
-                results.append(result)
-    else:
-        results = []
-        for item in work:
-            results.append(compare_generated_board(*item))
+    pool = (concurrent.futures.ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context('fork'))
+            if args.jobs > 1 else contextlib.nullcontext())
+    results = []
+    with pool:
+        for result in (pool.map if args.jobs > 1 else map)(compare_generated_board, *zip(*work)):
             bar.advance('boards', len(algorithms) * args.seeds)
+            results.append(result)
     boards = [described for described, _ in results]
     runs = {name: [board_runs[name] for _, board_runs in results] for name in algorithms}
     summary = {'boards': f'random:{args.boards}', 'seeds': args.seeds, 'episodes': args.episodes,
@@ -356,7 +338,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = {
         'scenario': scenario.name, 'optimal_steps': optimum, 'seeds': args.seeds, 'episodes': args.episodes,
         'algorithms': {name: summarise(run, optimum, checkpoints) for name, run in runs.items()},
-        'reference': reference_row(board),
+        'reference': exact_reference(board),
         'points': args.points, 'trigger_xy': robot.round(4).tolist(), 'd_ro': round(d_ro, 4),
         'board': {'size_m': [round(v, 3) for v in board.size_m], 'states': board.n_states,
                   'danger_states': int(board.danger.sum()),

@@ -38,6 +38,7 @@ from venv_bootstrap import ensure_venv
 ensure_venv()
 
 import two_hosts  # noqa: E402
+from mission_bench import percentile  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 BRINGUP = REPO / 'scripts' / 'bringup.py'
@@ -143,11 +144,6 @@ def probe(out_path: Path, discover_period_s: float = 0.5):
                                     'scan_latency_ms': latencies}))
     node.destroy_node()
     rclpy.try_shutdown()
-
-
-def percentile(values, q):
-    import numpy as np
-    return float(np.percentile(values, q)) if values else float('nan')
 
 
 def bench_network() -> dict:

@@ -41,10 +41,11 @@ class Controller:
     def now(self):
         return self.graph.node.get_clock().now().to_msg()
 
-    def publish_pose(self):
+    def publish_pose(self, stamp=None):
+        """The pose (and, with monitor_checks, the monitor's check of its scan), stamped now or at `stamp`."""
         msg = PoseWithCovarianceStamped()
         msg.header.frame_id = 'map'
-        msg.header.stamp = self.now()
+        msg.header.stamp = stamp or self.now()
         x, y, yaw = self.pose
         msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
         msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
@@ -111,6 +112,22 @@ def is_zero(c):
 @pytest.fixture
 def controller(ros_graph):
     return Controller(ros_graph)
+
+
+def at(t):
+    """builtin_interfaces Time of t seconds."""
+    from builtin_interfaces.msg import Time
+    return Time(sec=int(t), nanosec=int(round((t % 1) * 1e9)))
+
+
+def sim_time_controller(ros_graph):
+    """A controller on the test's /clock, its poses sent by the test only: (controller, /clock publisher)."""
+    from rosgraph_msgs.msg import Clock
+    clock = ros_graph.node.create_publisher(Clock, '/clock', 10)
+    controller = Controller(ros_graph, '--ros-args', '-p', 'use_sim_time:=true')
+    ros_graph.spin_until(lambda: clock.get_subscription_count() > 0, 30.0, 'the controller on /clock')
+    ros_graph.node.destroy_timer(controller.pose_timer)
+    return controller, clock
 
 
 def test_drives_toward_the_goal_in_force_then_watchdog_stops_it(controller, ros_graph):
@@ -232,24 +249,11 @@ def test_a_stop_signal_exits_cleanly(controller, ros_graph, sig):
 def test_a_tick_without_a_fresh_pose_waits_for_the_next_pose(ros_graph):
     """In sim time driven by the test: the command of a tick whose pose is older than fresh_pose_age_s
     comes only with the next pose (the simulator's lockstep then waits for localization)."""
-    import time
-    from builtin_interfaces.msg import Time
     from rosgraph_msgs.msg import Clock
-    clock = ros_graph.node.create_publisher(Clock, '/clock', 10)
-    controller = Controller(ros_graph, '--ros-args', '-p', 'use_sim_time:=true')
-    ros_graph.spin_until(lambda: clock.get_subscription_count() > 0, 30.0, 'the controller on /clock')
-    ros_graph.node.destroy_timer(controller.pose_timer)
-
-    def at(t):
-        return Time(sec=int(t), nanosec=int(round((t % 1) * 1e9)))
+    controller, clock = sim_time_controller(ros_graph)
 
     def pose(t):
-        msg = PoseWithCovarianceStamped()
-        msg.header.frame_id = 'map'
-        msg.header.stamp = at(t)
-        msg.pose.pose.orientation.w = 1.0
-        controller.poses.publish(msg)
-        controller.checks.publish(Header(stamp=at(t), frame_id='map'))
+        controller.publish_pose(at(t))
 
     def stamp_s(msg):
         return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
@@ -297,25 +301,13 @@ def test_a_tick_that_keeps_waiting_stands_the_robot_instead_of_falling_silent(ro
     silence fires. The controller must not fall silent (nothing would hold the clock again: a stall for good, seen
     in CI); after pose_timeout of waiting it commands zero, says why, and walks again on a fresh pose."""
     import time
-    from builtin_interfaces.msg import Time
     from rosgraph_msgs.msg import Clock
-    clock = ros_graph.node.create_publisher(Clock, '/clock', 10)
-    controller = Controller(ros_graph, '--ros-args', '-p', 'use_sim_time:=true')
-    ros_graph.spin_until(lambda: clock.get_subscription_count() > 0, 30.0, 'the controller on /clock')
-    ros_graph.node.destroy_timer(controller.pose_timer)
-
-    def at(t):
-        return Time(sec=int(t), nanosec=int(round((t % 1) * 1e9)))
+    controller, clock = sim_time_controller(ros_graph)
 
     def tick(t, pose_age):
         """One 10 Hz step of a free-running clock, paced at real time, and the pose FastSLAM sends then."""
         clock.publish(Clock(clock=at(t)))
-        msg = PoseWithCovarianceStamped()
-        msg.header.frame_id = 'map'
-        msg.header.stamp = at(t - pose_age)
-        msg.pose.pose.orientation.w = 1.0
-        controller.poses.publish(msg)
-        controller.checks.publish(Header(stamp=msg.header.stamp, frame_id='map'))
+        controller.publish_pose(at(t - pose_age))
         paced = time.monotonic() + 0.1
         while time.monotonic() < paced:
             ros_graph.executor.spin_once(timeout_sec=0.02)

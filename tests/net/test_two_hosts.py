@@ -132,6 +132,12 @@ def test_two_hosts_each_half_waits_for_the_other_and_a_lost_half_stops_the_robot
         robot = Half(hosts, 'a', 'robot', tmp_path)
         robot.wait_for_log('graph up', 60)
         workstation.wait_for_log('phase=walking', 120)
+        # Discovered is not yet matched: wait until the controller's commands reach the safety stop.
+        safety_log = robot.run_dir / 'safety_stop.log'
+        deadline = time.monotonic() + 60
+        while 'safety stop released' not in (safety_log.read_text(errors='replace') if safety_log.exists() else ''):
+            assert time.monotonic() < deadline, f'no command reached the safety stop:\n{robot.log()}'
+            time.sleep(0.2)  # polling a log file written by another process
         hosts.set_link(False)
         robot.wait_for_log('lost the other half (fastslam, obstacle_monitor, foql_planner, fpi_controller)', 30)
         workstation.wait_for_log('lost the other half (nao_sim, safety_stop)', 30)

@@ -49,3 +49,12 @@ def test_astar_takes_the_detour_a_straight_heuristic_hides():
     assert_safe_connected_path(board, states)
     with pytest.raises(ValueError, match='one of'):
         plan(np.ones((1, 2)), (0.0, 0.0), (2.0, 0.0), 'dijkstra')
+
+
+def test_plan_with_astar_says_unreachable_when_the_robot_is_walled_in():
+    angles = np.linspace(0.0, 2 * np.pi, 400, endpoint=False)
+    ring = 0.6 * np.column_stack([np.cos(angles), np.sin(angles)])  # its danger area encloses the robot's cell
+    result = plan(ring, (0.0, 0.0), (2.0, 0.0), 'astar')
+    learned = plan(ring, (0.0, 0.0), (2.0, 0.0), 'foql')
+    assert not result.success and result.unreachable and result.optimal_steps is None
+    assert result.message == learned.message and learned.unreachable

@@ -68,17 +68,23 @@ def summarise_boards(runs: list[tuple[SeedRuns, int]], checkpoints: tuple[int, .
             'tentative_steps_mean': {str(n): float(steps[:, :n].mean()) for n in checkpoints}}
 
 
+def exact_reference(board) -> dict:
+    """The exact baseline on a board, the reference row of a comparison: its path length and A*'s time."""
+    began = time.perf_counter()
+    states = astar_path(board)
+    return {'algorithm': 'astar', 'path_steps': None if states is None else len(states) - 1,
+            'plan_ms': (time.perf_counter() - began) * 1e3}
+
+
 def compare_generated_board(index: int, algorithms: list[str], seeds: int, episodes: int,
                             config: PlannerConfig = PlannerConfig()) -> tuple[dict, dict]:
     """Generated board `index` (boards.random_problem): (its description with astar's time, {learner:
     (SeedRuns of seeds 0..seeds-1, optimal steps)}). A module function, so processes can share boards out."""
     board = build_board(*random_problem(index, config), config)
     optimum = optimal_steps(board)
-    began = time.perf_counter()
-    exact = astar_path(board)
-    astar_ms = (time.perf_counter() - began) * 1e3
-    if exact is None or len(exact) - 1 != optimum:
-        raise AssertionError(f'board {index}: astar {exact and len(exact) - 1}, referee {optimum}')
+    reference = exact_reference(board)
+    if reference['path_steps'] != optimum:
+        raise AssertionError(f'board {index}: astar {reference["path_steps"]}, referee {optimum}')
     described = {'seed': index, 'states': board.n_states, 'danger_states': int(board.danger.sum()),
-                 'optimal_steps': optimum, 'astar_plan_ms': round(astar_ms, 3)}
+                 'optimal_steps': optimum, 'astar_plan_ms': round(reference['plan_ms'], 3)}
     return described, {name: (run_seeds(board, name, range(seeds), episodes), optimum) for name in algorithms}

@@ -26,8 +26,8 @@ its fixed point after each new move carries each discovery everywhere at once
 LRTA*'s "heuristic depression": 30-60 episodes on generated boards instead of
 at most 23). Once the greedy path runs over tried moves only it is the
 optimal one: a path whose exact value beats the upper bound of every
-alternative. It learns
-only from its episodes on the board; the referee is never consulted.
+alternative. It learns only from its episodes on the board; the referee is
+never consulted.
 
 Moves that are not available (off the board with off_board='mask') hold
 Q = -inf, so they get probability 0 and never win a max.
@@ -202,12 +202,14 @@ class QLearner:
 
 @dataclass(frozen=True)
 class SeedRuns:
-    """Learning histories of many seeds; column e is after the (e+1)-th episode."""
+    """Learning histories of many seeds; column e is after the (e+1)-th episode. replay_sweeps (S, E): with
+    planning 'replay', the most sweeps one replay took in each episode (0 without)."""
     algorithm: str
     seeds: tuple[int, ...]
     steps_per_episode: np.ndarray
     path_steps: np.ndarray
     paths_at: dict
+    replay_sweeps: np.ndarray | None = None
 
     @property
     def reached(self) -> np.ndarray:
@@ -240,6 +242,7 @@ def run_seeds(board: Board, algorithm: str | Algorithm, seeds: Sequence[int], ep
         return _run_seeds_in_processes(board, algorithm, seeds, episodes, tuple(keep_paths_at), progress, jobs)
     steps = np.zeros((len(seeds), episodes), dtype=int)
     path_steps = np.zeros((len(seeds), episodes), dtype=int)
+    sweeps = np.zeros((len(seeds), episodes), dtype=int)
     paths_at = {n: [] for n in keep_paths_at}
     for row, seed in enumerate(seeds):
         learner = QLearner(board, algorithm, seed)
@@ -249,10 +252,11 @@ def run_seeds(board: Board, algorithm: str | Algorithm, seeds: Sequence[int], ep
             path_steps[row, episode] = path.steps if path.reached else -1
             if episode + 1 in paths_at:
                 paths_at[episode + 1].append(path)
+        sweeps[row, :len(learner.replay_sweeps)] = learner.replay_sweeps
         if progress is not None:
             progress(row + 1)
     return SeedRuns(algorithm=get_algorithm(algorithm).name, seeds=seeds, steps_per_episode=steps,
-                    path_steps=path_steps, paths_at=paths_at)
+                    path_steps=path_steps, paths_at=paths_at, replay_sweeps=sweeps)
 
 
 def _run_seeds_in_processes(board, algorithm, seeds, episodes, keep_paths_at, progress, jobs) -> SeedRuns:
@@ -273,7 +277,8 @@ def _run_seeds_in_processes(board, algorithm, seeds, episodes, keep_paths_at, pr
     return SeedRuns(algorithm=parts[0].algorithm, seeds=seeds,
                     steps_per_episode=np.vstack([part.steps_per_episode for part in parts]),
                     path_steps=np.vstack([part.path_steps for part in parts]),
-                    paths_at={n: [path for part in parts for path in part.paths_at[n]] for n in keep_paths_at})
+                    paths_at={n: [path for part in parts for path in part.paths_at[n]] for n in keep_paths_at},
+                    replay_sweeps=np.vstack([part.replay_sweeps for part in parts]))
 
 
 def episodes_to_optimal(path_steps: np.ndarray, optimal_steps: int) -> list[int | None]:

@@ -51,7 +51,8 @@ def plan(obstacle_points, robot_xy, goal_xy, algorithm: str = 'foql', max_episod
          config: PlannerConfig = PlannerConfig()) -> PlanResult:
     """Plan an avoidance path around the obstacle points (map frame) from robot_xy back to the course to goal_xy.
 
-    `algorithm` is one of PLANNERS: a learner, or 'astar' (the shortest safe path, no learning). Learning stops when the greedy path reaches the target without entering the danger area and has stayed
+    `algorithm` is one of PLANNERS: a learner, or 'astar' (the shortest safe path, no learning). Learning
+    stops when the greedy path reaches the target without entering the danger area and has stayed
     the same for config.stable_episodes consecutive episodes, or after max_episodes. The referee's optimum is
     computed only to report episode_optimal and to fail at once when no safe path exists.
     """
@@ -93,16 +94,19 @@ def plan(obstacle_points, robot_xy, goal_xy, algorithm: str = 'foql', max_episod
     if board.start == board.target:
         return result(True, '; '.join(notes + ['the robot is already at the target cell']),
                       board.state_xy([board.start]), target_xy, board=board, optimum=0)
-    optimum = optimal_steps(board)
+    if name == EXACT:
+        exact = astar_path(board)  # the baseline's path is its own optimum: no second search by the referee
+        optimum = None if exact is None else len(exact) - 1
+    else:
+        optimum = optimal_steps(board)
     if optimum is None:
         notes.append(f'no safe path to the target: the danger area (within {config.safe_distance_m} m of an '
                      'obstacle point) separates the robot from it')
         return result(False, '; '.join(notes), np.empty((0, 2)), target_xy, board=board, unreachable=True)
 
     if name == EXACT:
-        states = astar_path(board)
-        return result(True, '; '.join(notes), board.state_xy(states), target_xy, board=board,
-                      path_steps=len(states) - 1, episode_optimal=0, optimum=optimum)
+        return result(True, '; '.join(notes), board.state_xy(exact), target_xy, board=board, path_steps=optimum,
+                      episode_optimal=0, optimum=optimum)
     learner = QLearner(board, name, seed)
     steps, path_steps, path, repeats = [], [], None, 0
     while learner.episodes_run < max_episodes and repeats < config.stable_episodes:
