@@ -45,6 +45,8 @@ from nao_foql_planner.ros_main import run_node
 
 PENDING_SCANS = 5           # scans waiting for their pose (FastSLAM answers each within a scan period)
 PUBLISHER_CHECK_PERIOD_S = 1.0
+UNNAMED_CHECKS = 3          # a publisher's node name may reach the graph after its endpoint: checks to wait for it
+UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
 UPDATE_TIMES_KEPT = 100_000  # map update durations kept for the figures logged at shutdown (~3 h of scans)
 
 MAP_DESCRIPTIONS = {
@@ -142,6 +144,7 @@ class ObstacleMonitorNode(Node):
         self.path_stamp = None
         self.early_path = None  # a plan received before any goal (its /foql/goal delayed)
         self.alert_stamp = None  # of the last alert published
+        self.unnamed_checks = 0  # publisher checks that found a second /scan publisher without its node name
         self.publisher = self.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
         self.map_publisher = self.create_publisher(OccupancyGrid, '/foql/local_map', LATCHED)
         self.checked_publisher = self.create_publisher(Header, '/foql/monitor/checked', 10)
@@ -161,6 +164,10 @@ class ObstacleMonitorNode(Node):
     def check_scan_publishers(self):
         publishers = self.get_publishers_info_by_topic('/scan')
         if len(publishers) > 1:
+            if any(p.node_name == UNKNOWN_NODE for p in publishers) and self.unnamed_checks < UNNAMED_CHECKS:
+                self.unnamed_checks += 1  # name them once the graph knows their nodes (or after a few checks)
+                return
+            self.unnamed_checks = 0
             names = ', '.join(sorted(f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in publishers))
             self.get_logger().warn(f'{len(publishers)} publishers on /scan ({names}): scans out of order are '
                                    f'dropped, but a second source of returns makes the map and the alerts '
