@@ -36,6 +36,7 @@ ensure_venv()
 
 import rclpy  # noqa: E402  (after the venv switch)
 from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
+from std_msgs.msg import Header  # noqa: E402
 from sensor_msgs.msg import LaserScan  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
@@ -79,6 +80,7 @@ to the laser it reads; the workstation half runs the rest and the mission (goal,
 WORKSTATION_NODES = ['fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller']
 LINK_TIMEOUT_S = 1.0    # no message from the other half for this long (wall): it is lost
 LINK_START_GRACE_S = 4.0  # after the other half is discovered, the time it has to be heard before that applies
+FRESH_CHECK_S = 0.5     # the goal is given once the monitor's checks are this fresh (sim or wall clock)
 WAIT_REPORT_S = 5.0     # while waiting for the other half, say what is missing this often
 END_WHEN_REACHED = (EXIT_REACHED, EXIT_COLLISION)  # these end a run only with --until-goal; other outcomes always
 
@@ -317,6 +319,7 @@ class Bringup:
             if self.args.role == 'robot':
                 exit_code, reason = self.serve_robot_half(node, link, stop_publisher)
             else:
+                self.wait_until_walkable(node)
                 monitor.publish_goal(self._goal_publisher(node))
                 exit_code, reason = self.supervise(node, monitor, link)
         except SystemExit as error:
@@ -375,6 +378,35 @@ class Bringup:
         print(f'bringup: graph up after {time.monotonic() - self.started_wall:.1f} s'
               + (f' (the {self.other_role} half included)' if self.args.role else ''),
               flush=True)
+
+    def wait_until_walkable(self, node, timeout=60.0):
+        """Wait until the obstacle monitor checks scans as they come (a /foql/monitor/checked stamp at most
+        FRESH_CHECK_S old): the robot walks only on checked poses, so a goal given earlier is a goal the
+        robot stands before while FastSLAM and the monitor warm up; in simulation at real-time factor 0
+        the clock runs meanwhile, and up to 12 s of that standing was counted in the time to the goal."""
+        if 'obstacle_monitor' not in {spec.name for spec in self.specs} | set(self.peers):
+            return
+        checked = []
+        subscription = node.create_subscription(Header, '/foql/monitor/checked', checked.append, 10)
+        began = time.monotonic()
+        report = began + WAIT_REPORT_S
+        try:
+            while time.monotonic() - began < timeout:
+                now = node.get_clock().now().nanoseconds * 1e-9
+                if checked and now - (checked[-1].stamp.sec + checked[-1].stamp.nanosec * 1e-9) <= FRESH_CHECK_S:
+                    return
+                self.check_alive()
+                if self.stop_requested:
+                    raise SystemExit(f'stopped by {self.stop_requested} while starting')
+                if time.monotonic() > report:
+                    report = time.monotonic() + WAIT_REPORT_S
+                    print('bringup: waiting for the obstacle monitor to check scans as they come '
+                          f'({len(checked)} checked so far) before giving the goal', flush=True)
+                rclpy.spin_once(node, timeout_sec=0.05)
+            print(f'bringup: the obstacle monitor checked no fresh scan in {timeout:.0f} s: giving the goal anyway '
+                  '(the robot walks only on checked poses)', flush=True)
+        finally:
+            node.destroy_subscription(subscription)
 
     def check_alive(self):
         dead = self.dead_node()

@@ -229,6 +229,17 @@ def test_map_points_close_to_the_rest_of_the_path_ask_for_a_new_plan():
     assert np.min(np.hypot(*(alert.obstacle_points - [0.45, 0.0]).T)) < 0.02  # the first pole is in it too
 
 
+def test_an_obstacle_beside_the_middle_of_a_long_smoothed_segment_asks_for_a_new_plan():
+    """A smoothed path's segments are long: the check measures to the segment, not to its two ends."""
+    robot = Robot()
+    robot.scan([(0.5, 0.0, 0.05)], (0.11, 0.0, 0.0))
+    robot.monitor.path_received([(0.1, 0.0), (0.1, 0.4), (2.0, 0.4)])
+    pose = (0.3, 0.4, 0.0)
+    assert robot.scan([(1.05, 0.05, 0.05)], pose) is None   # surface 0.30 m from the segment: kept
+    alert = robot.scan([(1.05, 0.15, 0.05)], pose)          # 0.20 m from it, 0.95 m from either end
+    assert alert is not None and 'rest of the path' in alert.reason
+
+
 def test_the_path_already_walked_is_not_validated():
     robot = Robot()
     robot.scan([(0.5, 0.0, 0.05)], (0.11, 0.0, 0.0))

@@ -44,6 +44,7 @@ from nao_foql_planner.planning import EXACT, PLANNERS, plan
 from nao_foql_planner.qos import GOAL_STATUS_QOS, LATCHED
 from nao_foql_planner.progress import ProgressRules, ProgressWatch, route_remaining
 from nao_foql_planner.ros_main import run_node
+from nao_foql_planner.smoothing import smooth_path
 
 LEARNER_ATTEMPTS = 3        # seeds tried before a learner failure ends the mission
 WATCH_PERIOD_S = 0.5        # progress and blocked-goal checks
@@ -121,6 +122,11 @@ SPECS = [
     parameters.Spec('max_steps_per_episode', 200, 'step cap of an episode', runtime=True, low=1, high=1000000),
     parameters.Spec('stable_episodes', 5, 'learning stops once the greedy path stayed the same this long',
                     runtime=True, low=1, high=10000),
+    parameters.Spec('path_smoothing', True, 'publish the checkerboard path smoothed (shortcuts and rounded '
+                    'corners that keep safe_distance_m, smoothing.py) on /foql/path; false: the paper\'s raw '
+                    'cell path. The raw path is always on /foql/path_raw', runtime=True),
+    parameters.Spec('corner_radius_m', 0.3, 'largest arc radius of a smoothed corner, 0 for sharp corners '
+                    '[m] (the NAO turns 0.5 rad/s at 0.16 m/s on 0.32 m)', runtime=True, low=0.0, high=5.0),
 ]
 
 
@@ -130,6 +136,8 @@ class Settings:
     algorithm: str
     max_episodes: int
     seed: int
+    path_smoothing: bool
+    corner_radius_m: float
     use_landmarks: bool
     landmark_radius: float
     goal_blocked_timeout_s: float
@@ -143,6 +151,7 @@ class Settings:
             raise ValueError(f'algorithm must be one of {", ".join(PLANNERS)}, got {values["algorithm"]!r}')
         planner = PlannerConfig(**{name: values[name] for name in PlannerConfig.parameter_names()})
         return cls(algorithm=values['algorithm'], max_episodes=values['max_episodes'], seed=values['seed'],
+                   path_smoothing=values['path_smoothing'], corner_radius_m=values['corner_radius_m'],
                    use_landmarks=values['use_landmarks'], landmark_radius=values['landmark_radius'],
                    goal_blocked_timeout_s=values['goal_blocked_timeout_s'],
                    planner=planner,
@@ -175,6 +184,7 @@ class FoqlPlannerNode(Node):
         self.goal_publisher = self.create_publisher(PoseStamped, '/foql/goal', LATCHED)
         self.status_publisher = self.create_publisher(GoalStatus, '/foql/goal_status', GOAL_STATUS_QOS)
         self.path_publisher = self.create_publisher(Path, '/foql/path', LATCHED)
+        self.raw_path_publisher = self.create_publisher(Path, '/foql/path_raw', LATCHED)
         self.stats_publisher = self.create_publisher(LearningStats, '/foql/stats', 10)
         # Both durabilities: a latched publisher (bringup) reaches a planner that starts late, and a volatile
         # one (RViz, `ros2 topic pub`) is incompatible with a latched subscription. A latched goal arrives
@@ -272,7 +282,7 @@ class FoqlPlannerNode(Node):
             self.progress.update(self.pose[:2], route_remaining(self.pose[:2], None, self.goal), self.now_s())
         accepted = self.goal_message()
         self.goal_publisher.publish(accepted)
-        self.path_publisher.publish(path_message(np.empty((0, 2)), stamp.to_msg()))
+        self.publish_path(np.empty((0, 2)), np.empty((0, 2)), stamp.to_msg())
         self.publish_status(GoalStatus.ACCEPTED, accepted, 'previous goal cancelled' if cancelled else '')
         self.get_logger().info(f'goal ({goal[0]:.2f}, {goal[1]:.2f}) accepted'
                                + ('; the plan for the previous goal is cancelled' if cancelled else ''))
@@ -331,6 +341,22 @@ class FoqlPlannerNode(Node):
             points = np.vstack([points, near])
         return points
 
+    def publish_path(self, raw_xy, followed_xy, stamp):
+        """The path to follow on /foql/path, the checkerboard's own on /foql/path_raw (same stamp)."""
+        self.raw_path_publisher.publish(path_message(raw_xy, stamp))
+        self.path_publisher.publish(path_message(followed_xy, stamp))
+
+    def followed_path(self, result):
+        """The path the robot follows: result's cell path, smoothed against the board's obstacle points
+        unless path_smoothing is off; and a few words on what smoothing did for the log."""
+        settings = self.settings
+        if not settings.path_smoothing or len(result.path_xy) < 3:
+            return result.path_xy, ''
+        points = result.board.obstacle_points if result.board is not None else np.empty((0, 2))
+        smoothed = smooth_path(result.path_xy, points, settings.planner.safe_distance_m, settings.corner_radius_m)
+        return smoothed.path, (f'; smoothed to {smoothed.corners + 1} segments ({smoothed.rounded} corners '
+                               f'rounded), {smoothed.length_m:.2f} m instead of {smoothed.raw_length_m:.2f} m')
+
     def run_plan(self, points, robot, goal, algorithm, stamp, seed):
         """plan() with this node's settings; returns (result, stats message)."""
         settings = self.settings
@@ -388,14 +414,15 @@ class FoqlPlannerNode(Node):
             self.plans += 1
             self.stats_publisher.publish(stats)
             if result.success:
-                self.path_publisher.publish(path_message(result.path_xy, alert.header.stamp))
-                self.route = result.path_xy
+                followed, smoothing = self.followed_path(result)
+                self.publish_path(result.path_xy, followed, alert.header.stamp)
+                self.route = followed
                 self.progress.new_route(self.now_s())
                 how = ('the shortest safe path' if result.algorithm == EXACT else
                        f'after {result.episodes_run} episodes (optimal from episode {result.episode_optimal})')
                 self.get_logger().info(
                     f'{result.algorithm}: {result.path_steps}-step path to ({result.target_xy[0]:.2f}, '
-                    f'{result.target_xy[1]:.2f}) {how} in {result.planning_time_ms:.1f} ms'
+                    f'{result.target_xy[1]:.2f}) {how} in {result.planning_time_ms:.1f} ms{smoothing}'
                     + (f'; {result.message}' if result.message else ''))
                 return
             if result.unreachable:
@@ -419,7 +446,7 @@ class FoqlPlannerNode(Node):
             return response
         response.success = result.success
         response.message = result.message
-        response.path = path_message(result.path_xy, stamp)
+        response.path = path_message(self.followed_path(result)[0] if result.success else result.path_xy, stamp)
         response.stats = stats
         return response
 

@@ -43,6 +43,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nao_foql_planner.smoothing import polyline_distances, rest_of_path
+
 WALKING, AWAITING_PLAN, FOLLOWING, HOLDING = 'walking', 'awaiting_plan', 'following', 'holding'
 
 
@@ -137,16 +139,16 @@ class ObstacleMonitor:
         return False
 
     def _path_violations(self, robot_xy):
-        """Map points within path_clearance of the path from its waypoint nearest the robot on."""
+        """Map points within path_clearance of the path from the robot's foot on it on (segments, not
+        waypoints: a smoothed path's segments are long)."""
         if not len(self._path):
             return 0
-        rest = self._path[np.argmin(np.linalg.norm(self._path - robot_xy, axis=1)):]
+        rest = rest_of_path(self._path, robot_xy)
         reach = float(np.linalg.norm(rest - robot_xy, axis=1).max()) + self.config.path_clearance
         points = self.map.occupied_points(robot_xy, reach)
         if not len(points):
             return 0
-        nearest = np.linalg.norm(points[:, None, :] - rest[None, :, :], axis=2).min(axis=1)
-        return int(np.count_nonzero(nearest < self.config.path_clearance))
+        return int(np.count_nonzero(polyline_distances(points, rest) < self.config.path_clearance))
 
     def update(self, pose, goal_xy, t):
         """An Alert if the map (already updated with the scan taken at t) must trigger at pose (x, y, yaw)."""

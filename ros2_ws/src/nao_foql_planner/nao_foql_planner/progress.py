@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nao_foql_planner.smoothing import path_length, rest_of_path
+
 
 @dataclass(frozen=True)
 class ProgressRules:
@@ -49,13 +51,7 @@ def route_remaining(robot_xy, path_xy, goal_xy) -> float:
     if path_xy is None or len(path_xy) < 2:
         return float(np.hypot(*(goal - robot)))
     path = np.asarray(path_xy, dtype=float)
-    starts, ends = path[:-1], path[1:]
-    segments = ends - starts
-    lengths = np.hypot(*segments.T)
-    along = np.clip(np.einsum('ij,ij->i', robot - starts, segments) / np.maximum(lengths ** 2, 1e-18), 0.0, 1.0)
-    nearest = int(np.argmin(np.hypot(*(starts + along[:, None] * segments - robot).T)))
-    rest = (1.0 - along[nearest]) * lengths[nearest] + lengths[nearest + 1:].sum()
-    return float(rest + np.hypot(*(goal - path[-1])))
+    return path_length(rest_of_path(path, robot)) + float(np.hypot(*(goal - path[-1])))
 
 
 class ProgressWatch:

@@ -76,14 +76,21 @@ def _specs():
         parameters.Spec('rate_hz', defaults.rate_hz, 'control rate; the GL sample time is 1 / rate_hz [Hz]',
                         low=0.1, high=1000.0),
         parameters.Spec('memory_s', defaults.memory_s, 'Grunwald-Letnikov short memory [s]', low=0.01, high=3600.0),
-        parameters.Spec('walking_speed_mps', defaults.walking_speed_mps, 'speed of the desired pose along the path '
-                        '(clamped to max_forward_mps) [m/s]', runtime=True, low=0.001, high=10.0),
+        parameters.Spec('reference', 'progress', 'how the desired pose moves: progress (the robot\'s foot on the '
+                        'path, walking forward, sideways and turning at once) or time (the paper\'s: it runs '
+                        'at walking_speed_mps and waits for a robot that lags); tracker.py', runtime=True),
+        parameters.Spec('walking_speed_mps', 0.16, 'speed along the path (clamped to max_forward_mps; the paper '
+                        'walks 0.1) [m/s]', runtime=True, low=0.001, high=10.0),
+        parameters.Spec('heading_lookahead_m', defaults.heading_lookahead_m, 'progress: the heading is that of '
+                        'the chord to the path point this far ahead [m]', runtime=True, low=0.01, high=5.0),
+        parameters.Spec('approach_time_s', defaults.approach_time_s, 'progress: the speed is at most the '
+                        'remaining length over this [s]', runtime=True, low=0.01, high=60.0),
         parameters.Spec('goal_tolerance_m', defaults.goal_tolerance_m, 'goal reached within this distance [m]',
                         runtime=True, low=0.001, high=10.0),
-        parameters.Spec('max_lead_m', defaults.max_lead_m, 'the desired pose waits when the robot is this far '
-                        'behind [m]', runtime=True, low=0.001, high=100.0),
-        parameters.Spec('max_heading_lag_rad', defaults.max_heading_lag_rad, 'or when its heading lags by more '
-                        'than this [rad]', runtime=True, low=0.001, high=math.pi),
+        parameters.Spec('max_lead_m', defaults.max_lead_m, 'time: the desired pose waits when the robot is this '
+                        'far behind [m]', runtime=True, low=0.001, high=100.0),
+        parameters.Spec('max_heading_lag_rad', defaults.max_heading_lag_rad, 'time: or when its heading lags by '
+                        'more than this [rad]', runtime=True, low=0.001, high=math.pi),
         parameters.Spec('pose_timeout', 0.5, '/slam/pose older than this: zero velocity [s]', runtime=True,
                         low=0.001, high=60.0),
         parameters.Spec('fresh_pose_age_s', 0.15, 'a control tick with an older pose waits for the next one '
@@ -122,7 +129,8 @@ class Settings:
         tracker = TrackerConfig(rate_hz=values['rate_hz'], walking_speed_mps=values['walking_speed_mps'],
                                 goal_tolerance_m=values['goal_tolerance_m'], memory_s=values['memory_s'],
                                 max_lead_m=values['max_lead_m'], max_heading_lag_rad=values['max_heading_lag_rad'],
-                                gains=gains, limits=limits)
+                                reference=values['reference'], heading_lookahead_m=values['heading_lookahead_m'],
+                                approach_time_s=values['approach_time_s'], gains=gains, limits=limits)
         timeout = values['pose_timeout']
         if isinstance(timeout, bool) or not (isinstance(timeout, (int, float)) and math.isfinite(timeout)
                                              and timeout > 0.0):

@@ -1,17 +1,36 @@
-"""Path tracking: a time-parameterised desired trajectory, feed-forward and PI^alpha correction.
+"""Path tracking: a desired pose on the path, feed-forward and PI^alpha correction.
 
-The desired pose x_D(t) moves along the path (map frame, waypoints about 0.1 m
-apart) at the walking speed. The command in base_link is the feed-forward
-velocity of x_D plus the PI^alpha correction of e = x_D - x_R (paper Eq. 9),
-saturated to the NAO's walking limits. When x_D has reached the last waypoint
-and the robot is within the goal tolerance, the goal is reached (latched until
-the next path) and the command is zero.
+In both references the command in base_link is a feed-forward velocity plus the
+PI^alpha correction of e = x_D - x_R (paper Eq. 9), saturated to the NAO's
+walking limits. When x_D has reached the last waypoint and the robot is within
+the goal tolerance, the goal is reached (latched until the next path) and the
+command is zero. The references differ in how x_D moves:
 
-If the robot falls more than `max_lead_m` behind x_D (blocked, or slower than
-commanded), or its heading lags x_D's by more than `max_heading_lag_rad` (a
-90 degree corner of a checkerboard path takes the NAO about 3 s to turn), x_D
-waits for it with zero feed-forward: a reference running ahead would make the
-robot cut across the avoidance path's corners, into the danger area.
+- 'time' (the paper's, used by scripts/fpi_noise.py): x_D(t) moves along the
+  path at the walking speed. If the robot falls more than `max_lead_m` behind
+  it (blocked, or slower than commanded), or its heading lags x_D's by more than
+  `max_heading_lag_rad` (a 90 degree corner takes the NAO about 3 s to turn),
+  x_D waits for it with zero feed-forward: a reference running ahead would make
+  the robot cut across the path's corners, into the danger area. So the robot
+  stops at every corner of a checkerboard path.
+- 'progress' (the node's default): x_D is the robot's foot on the path (its
+  projection, arc length s never decreasing and searched PROJECTION_WINDOW_M
+  ahead, so a path that folds back is not short-cut), with the heading of the
+  chord to the point `heading_lookahead_m` further on (turning starts before a
+  corner; on a staircase it is the stairs' mean direction). The feed-forward
+  walks toward the path point one cell (DIRECTION_LOOKAHEAD_M) ahead of the
+  foot at the walking speed: along the path when on it, back onto it within
+  about a cell when off it (with the fast forward axis: the PI^alpha lateral
+  correction alone, on the 0.06 m/s sideways axis, let a robot 0.08 m off a
+  diagonal segment drift onto an obstacle). It is expressed in base_link, so
+  the NAO walks forward,
+  sideways and turns at once (ALMotion.move(x, y, theta)); the speed is the
+  largest up to walking_speed_mps whose forward and lateral components both fit
+  the walking limits at the current heading error (walking sideways is slower:
+  0.06 against 0.16 m/s), and slows to remaining / approach_time_s for the last
+  metres. e has then no longitudinal part but at the path's end: the
+  correction acts across the path and on the heading. Nothing waits, so the
+  robot does not stop at corners.
 """
 from dataclasses import dataclass
 from typing import Sequence
@@ -27,6 +46,13 @@ DEFAULT_RATE_HZ = 1.0 / DEFAULT_SAMPLE_TIME_S
 DEFAULT_GOAL_TOLERANCE_M = 0.05
 DEFAULT_MAX_LEAD_M = 0.15
 DEFAULT_MAX_HEADING_LAG_RAD = 0.35
+REFERENCES = ('time', 'progress')
+DEFAULT_HEADING_LOOKAHEAD_M = 0.3
+DIRECTION_LOOKAHEAD_M = PATH_SPACING_M
+DEFAULT_APPROACH_TIME_S = 1.0
+PROJECTION_WINDOW_M = 0.5
+"""How far ahead of its progress the robot's foot is searched [m]: several control periods at top speed, less
+than the path's folds (a projection onto the whole path would jump across a U-shaped one)."""
 MAX_LINE_LENGTH_M = 1000.0
 """Longest straight line the tracker lays out (10^4 waypoints): a goal 1e9 m away must not allocate gigabytes."""
 
@@ -130,6 +156,29 @@ class DesiredTrajectory:
     def goal(self) -> np.ndarray:
         return self.xy[-1]
 
+    def point(self, s: float) -> np.ndarray:
+        """The path's point [x, y] at arc length s (clamped to the path)."""
+        return self.pose(s)[:2]
+
+    def chord_heading(self, s: float, ahead: float) -> float:
+        """Heading of the chord from the point at s to the point `ahead` further on (the last segment's at
+        the end, where the chord vanishes)."""
+        chord = self.point(s + ahead) - self.point(s)
+        if np.hypot(*chord) < 1e-3:
+            chord = self.tangents[-1]
+        return float(np.arctan2(chord[1], chord[0]))
+
+    def project(self, xy, s_from: float, window: float) -> float:
+        """Arc length in [s_from, s_from + window] of the path point nearest to xy."""
+        s_to = min(s_from + window, self.length)
+        first = min(int(np.searchsorted(self.arc, s_from, side='right')) - 1, self.segment_lengths.size - 1)
+        last = min(int(np.searchsorted(self.arc, s_to, side='right')) - 1, self.segment_lengths.size - 1)
+        k = np.arange(first, last + 1)
+        along = np.einsum('ij,ij->i', np.asarray(xy, dtype=float)[:2] - self.xy[k], self.tangents[k])
+        s = np.clip(self.arc[k] + along, np.maximum(self.arc[k], s_from), np.minimum(self.arc[k + 1], s_to))
+        feet = self.xy[k] + (s - self.arc[k])[:, None] * self.tangents[k]
+        return float(s[np.argmin(np.hypot(*(feet - np.asarray(xy, dtype=float)[:2]).T))])
+
     def pose(self, s: float) -> np.ndarray:
         """Return the desired pose [x, y, yaw] at arc length s (clamped to the path)."""
         s = min(max(float(s), 0.0), self.length)
@@ -173,10 +222,16 @@ class TrackerConfig:
     limits: WalkLimits = NAO_WALK_LIMITS
     max_lead_m: float = DEFAULT_MAX_LEAD_M
     max_heading_lag_rad: float = DEFAULT_MAX_HEADING_LAG_RAD
+    reference: str = 'time'
+    heading_lookahead_m: float = DEFAULT_HEADING_LOOKAHEAD_M
+    approach_time_s: float = DEFAULT_APPROACH_TIME_S
 
     def __post_init__(self):
+        if self.reference not in REFERENCES:
+            raise ValueError(f'reference must be one of {", ".join(REFERENCES)}, got {self.reference!r}')
         for name, may_be_infinite in (('rate_hz', False), ('memory_s', False), ('goal_tolerance_m', False),
-                                      ('max_lead_m', True), ('max_heading_lag_rad', True)):
+                                      ('max_lead_m', True), ('max_heading_lag_rad', True),
+                                      ('heading_lookahead_m', False), ('approach_time_s', False)):
             value = getattr(self, name)
             if (isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0.0
                     or (value == np.inf and not may_be_infinite)):
@@ -265,6 +320,29 @@ class PathTracker:
             raise ValueError(f't must be a finite time not before the previous update ({self._last_time} s), got {t!r}')
         elapsed = t - self._last_time
         self._last_time = float(t)
+        if self.config.reference == 'progress':
+            desired, feedforward = self._follow_progress(pose)
+        else:
+            desired, feedforward = self._follow_time(pose, elapsed)
+        difference = np.array([desired[0] - pose[0], desired[1] - pose[1], wrap_angle(desired[2] - pose[2])])
+        error = to_robot_frame(difference, pose[2])
+        position_error = float(np.hypot(difference[0], difference[1]))
+        finished = self._progress >= self.trajectory.length - 1e-9
+        if self._goal_reached or (finished and position_error <= self.config.goal_tolerance_m):
+            if not self._goal_reached:
+                self.controller.reset()
+            self._goal_reached = True
+            command, correction = np.zeros(3), np.zeros(3)
+        else:
+            command, correction = self.controller.step(error, feedforward)
+        return TrackingCommand(
+            vx=float(command[0]), vy=float(command[1]), wz=float(command[2]),
+            longitudinal_error=float(error[0]), lateral_error=float(error[1]), heading_error=float(error[2]),
+            position_error=position_error, desired_pose=desired, correction=correction,
+            goal_reached=self._goal_reached)
+
+    def _follow_time(self, pose, elapsed):
+        """The paper's x_D(t) (module docstring): the desired pose and the base_link feed-forward."""
         reference = self.trajectory.pose(self._progress)
         waiting = (np.hypot(*(reference[:2] - pose[:2])) > self.config.max_lead_m
                    or abs(wrap_angle(reference[2] - pose[2])) > self.config.max_heading_lag_rad)
@@ -272,19 +350,31 @@ class PathTracker:
             self._progress = min(self._progress + self.speed * elapsed, self.trajectory.length)
         desired = self.trajectory.pose(self._progress)
         map_velocity = np.zeros(3) if waiting else self.trajectory.velocity(self._progress, self.controller.sample_time)
-        difference = np.array([desired[0] - pose[0], desired[1] - pose[1], wrap_angle(desired[2] - pose[2])])
-        error = to_robot_frame(difference, pose[2])
-        position_error = float(np.hypot(difference[0], difference[1]))
-        finished = self._progress >= self.trajectory.length
-        if self._goal_reached or (finished and position_error <= self.config.goal_tolerance_m):
-            if not self._goal_reached:
-                self.controller.reset()
-            self._goal_reached = True
-            command, correction = np.zeros(3), np.zeros(3)
-        else:
-            command, correction = self.controller.step(error, to_robot_frame(map_velocity, pose[2]))
-        return TrackingCommand(
-            vx=float(command[0]), vy=float(command[1]), wz=float(command[2]),
-            longitudinal_error=float(error[0]), lateral_error=float(error[1]), heading_error=float(error[2]),
-            position_error=position_error, desired_pose=desired, correction=correction,
-            goal_reached=self._goal_reached)
+        return desired, to_robot_frame(map_velocity, pose[2])
+
+    def _follow_progress(self, pose):
+        """x_D at the robot's foot on the path (module docstring): the desired pose and the feed-forward."""
+        trajectory, config = self.trajectory, self.config
+        if not self._goal_reached:
+            self._progress = trajectory.project(pose[:2], self._progress, PROJECTION_WINDOW_M)
+        s, period = self._progress, self.controller.sample_time
+        if trajectory.length - s <= config.goal_tolerance_m:
+            s = self._progress = trajectory.length  # the last centimetres: x_D is the goal itself
+        heading = trajectory.chord_heading(s, config.heading_lookahead_m)
+        desired = np.append(trajectory.point(s), heading)
+        towards = trajectory.point(s + DIRECTION_LOOKAHEAD_M) - pose[:2]
+        direction = (float(np.arctan2(towards[1], towards[0])) if np.hypot(*towards) > 1e-3
+                     else trajectory.chord_heading(s, DIRECTION_LOOKAHEAD_M))
+        speed = min(self.speed, (trajectory.length - s) / config.approach_time_s)
+        off_heading = direction - pose[2]
+        along, across = np.cos(off_heading), np.sin(off_heading)
+        limits = config.limits
+        if along > 1e-9:
+            speed = min(speed, limits.max_forward_mps / along)
+        elif along < -1e-9:
+            speed = min(speed, limits.max_backward_mps / -along)
+        if abs(across) > 1e-9:
+            speed = min(speed, limits.max_lateral_mps / abs(across))
+        turn_rate = wrap_angle(trajectory.chord_heading(s + speed * period, config.heading_lookahead_m)
+                               - heading) / period
+        return desired, np.array([speed * along, speed * across, turn_rate])
