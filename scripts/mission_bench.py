@@ -15,7 +15,21 @@ map_update_ms_p99 (the obstacle monitor's own measure of its map updates, worst 
 which the safety stop fired on an obstacle), runs. Totals over everything carry no scenario prefix;
 `<algorithm>.alert_to_path_ms_p50/p99` are each planner's over all its runs.
 
-    python scripts/mission_bench.py --seeds 10 [--scenarios NAME ...] [--factors 1 0] [--jobs N] [--json PATH]
+Issue 15's ratios, against the scenario's limit (safe_path_limit.py: its shortest path keeping 0.3 m from
+every true surface, on a 1 cm grid, walked at the top forward speed of 0.16 m/s; `<scenario>.limit_s` and
+`.shortest_safe_m`): time_to_goal_ratio (median of the runs that reached the goal) and time_to_goal_ratio_max
+(their worst), path_length_ratio (median walked length, from the true poses between the goal's acceptance and
+its arrival, over the shortest safe length). The limit leaves out turning on the spot: facing_away starts
+facing away from its goal, 6.3 s of turning at 0.5 rad/s.
+
+Variants (--variants) run the same missions with other settings; their keys carry the variant after the
+factor (`<scenario>.rtf<factor>.<variant>.<figure>`), the default `smoothed` none:
+  smoothed  the shipped settings: the smoothed path, tracked with the 'progress' reference at 0.16 m/s
+  raw       the checkerboard's cell path (foql_planner path_smoothing false), same tracker
+  paper     the raw path and the paper's time reference at 0.1 m/s (the behaviour before issue 15)
+
+    python scripts/mission_bench.py --seeds 10 [--scenarios NAME ...] [--factors 1 0] [--variants smoothed raw]
+                                    [--jobs N] [--json PATH]
 """
 import argparse
 import concurrent.futures
@@ -37,19 +51,29 @@ ensure_venv()
 
 from nao_foql_planner.planning import PLANNERS as ALGORITHMS  # noqa: E402
 from nao_foql_sim.scenario import load_scenario, shipped_scenarios  # noqa: E402
+from safe_path_limit import time_limit_s  # noqa: E402
 
 BRINGUP = Path(__file__).resolve().parent / 'bringup.py'
 FACTORS = (1.0, 0.0)
 EXPECTED_EXIT = {'reached': 0, 'unreachable': 3}
+VARIANTS = {
+    'smoothed': (),
+    'raw': ('foql_planner:path_smoothing:=false',),
+    'paper': ('foql_planner:path_smoothing:=false', 'fpi_controller:reference:=time',
+              'fpi_controller:walking_speed_mps:=0.1'),
+}
+DEFAULT_VARIANT = 'smoothed'
 MAP_UPDATE_LINE = re.compile(r'map updates: \d+, p50 ([\d.]+) ms, p99 ([\d.]+) ms')
 
 
-def run_mission(scenario, algorithm, seed, factor, work_dir, domain_id, timeout_s=300):
+def run_mission(scenario, algorithm, seed, factor, work_dir, domain_id, timeout_s=300, variant=DEFAULT_VARIANT):
     """One bringup run; its summary, with 'exit_code' and 'map_update_ms_p99' (from the monitor's log)."""
-    run_dir = Path(work_dir) / f'{scenario}_{algorithm}_{seed}_rtf{factor:g}'
+    run_dir = Path(work_dir) / f'{scenario}_{algorithm}_{seed}_rtf{factor:g}_{variant}'
     command = [sys.executable, str(BRINGUP), '--quiet', '--until-goal', '--scenario', scenario, '--algorithm',
                algorithm, '--seed', str(seed), '--real-time-factor', str(factor), '--timeout', str(timeout_s),
                '--domain-id', str(domain_id), '--run-dir', str(run_dir)]
+    for param in VARIANTS[variant]:
+        command += ['--param', param]
     result = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s + 120)
     summary_path = run_dir / 'summary.json'
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
@@ -69,10 +93,16 @@ def median(values):
     return float(statistics.median(values)) if values else float('nan')
 
 
-def figures(runs, expected):
-    """The figures of one group of runs (see the module docstring)."""
+def figures(runs, expected, limit=(None, None)):
+    """The figures of one group of runs (see the module docstring); limit is (shortest safe length [m], its
+    time at top speed [s]) of their scenario, for the ratios."""
     ok = [run for run in runs if run['exit_code'] == EXPECTED_EXIT[expected]
           and (expected != 'reached' or (run.get('reached_goal') and not run.get('collisions')))]
+    shortest, limit_s = limit
+    reached = [run for run in runs if run['exit_code'] == 0 and run.get('time_to_goal_s') is not None]
+    time_ratios = [run['time_to_goal_s'] / limit_s for run in reached] if limit_s else []
+    length_ratios = [run['walked_length_m'] / shortest for run in reached
+                     if shortest and run.get('walked_length_m') is not None]
     latencies = [value for run in runs for value in run.get('alert_to_path_ms', [])]
     clearances = [run['min_clearance_m'] for run in runs if run.get('min_clearance_m') is not None]
     return {
@@ -89,11 +119,15 @@ def figures(runs, expected):
                                   if run['map_update_ms_p99'] == run['map_update_ms_p99']), default=float('nan')),
         'safety_stops': sum(1 for run in runs if any(stop['reason'] == 'obstacle'
                                                      for stop in run.get('safety_stops', []))),
+        'time_to_goal_ratio': median(time_ratios),
+        'time_to_goal_ratio_max': max(time_ratios, default=float('nan')),
+        'path_length_ratio': median(length_ratios),
         'runs': len(runs),
     }
 
 
-def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTORS, log=None, jobs=1):
+def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTORS, log=None, jobs=1,
+                  variants=(DEFAULT_VARIANT,)):
     """Every scenario x learner x seed x factor; the flat figures (module docstring). With jobs > 1 that many
     missions run at once, each in its own ROS domain (their results are collected in the same order; at a
     real-time factor of 1 the extra load can change an outcome, so the bench's figures come from jobs = 1)."""
@@ -103,21 +137,23 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
         free_domains.put(60 + (os.getpid() + 7 * offset) % 30)
     result, everything = {}, []
 
-    def one(scenario, algorithm, seed, factor, work_dir):
+    def one(scenario, algorithm, seed, factor, work_dir, variant):
         domain_id = free_domains.get()
         try:
-            run = run_mission(scenario, algorithm, seed, factor, work_dir, domain_id)
+            run = run_mission(scenario, algorithm, seed, factor, work_dir, domain_id, variant=variant)
         finally:
             free_domains.put(domain_id)
-        run.update(scenario=scenario, algorithm=algorithm, seed=seed, factor=factor)
+        run.update(scenario=scenario, algorithm=algorithm, seed=seed, factor=factor, variant=variant)
         return run
 
     with tempfile.TemporaryDirectory(prefix='nao_foql_mission_bench_') as work_dir, \
             concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
         for scenario in scenarios:
             expected = load_scenario(scenario).expected
-            for factor in factors:
-                futures = [pool.submit(one, scenario, algorithm, seed, factor, work_dir)
+            limit = time_limit_s(load_scenario(scenario))
+            result[f'{scenario}.shortest_safe_m'], result[f'{scenario}.limit_s'] = limit
+            for factor, variant in ((factor, variant) for factor in factors for variant in variants):
+                futures = [pool.submit(one, scenario, algorithm, seed, factor, work_dir, variant)
                            for algorithm in algorithms for seed in range(seeds)]
                 runs = []
                 for future in futures:
@@ -126,14 +162,15 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
                     if log is not None:
                         log.write(json.dumps(run) + '\n')
                         log.flush()
-                    print(f'mission bench: {scenario} {run["algorithm"]} seed {run["seed"]} rtf {factor:g}: exit '
-                          f'{run["exit_code"]} (expected {EXPECTED_EXIT[expected]}), '
-                          f'{run.get("sim_time_s") or float("nan"):.1f} s sim, clearance '
+                    print(f'mission bench: {scenario} {run["algorithm"]} seed {run["seed"]} rtf {factor:g} {variant}: '
+                          f'exit {run["exit_code"]} (expected {EXPECTED_EXIT[expected]}), '
+                          f'{run.get("time_to_goal_s") or float("nan"):.1f} s to the goal, clearance '
                           f'{run.get("min_clearance_m") or float("nan"):.3f} m: {run["last_line"][:100]}',
                           file=sys.stderr, flush=True)
-                for name, value in figures(runs, expected).items():
-                    result[f'{scenario}.rtf{factor:g}.{name}'] = value
-                everything += [(run, expected) for run in runs]
+                key = f'{scenario}.rtf{factor:g}' + ('' if variant == DEFAULT_VARIANT else f'.{variant}')
+                for name, value in figures(runs, expected, limit).items():
+                    result[f'{key}.{name}'] = value
+                everything += [(run, expected) for run in runs if run['variant'] == variants[0]]
     reached = [run for run, expected in everything if expected == 'reached']
     unreachable = [run for run, expected in everything if expected == 'unreachable']
     totals = {**figures(reached, 'reached'), **{f'unreachable_{key}': value for key, value in
@@ -156,11 +193,14 @@ def main():
     parser.add_argument('--json', type=Path, help='write the figures here')
     parser.add_argument('--runs', type=Path, help='append every run\'s summary here (JSON lines)')
     parser.add_argument('--jobs', type=int, default=1, help='missions at once, each in its own ROS domain')
+    parser.add_argument('--variants', nargs='+', choices=list(VARIANTS), default=[DEFAULT_VARIANT],
+                        help='settings to compare (module docstring)')
     args = parser.parse_args()
     if args.jobs < 1:
         parser.error('--jobs must be >= 1')
     log = open(args.runs, 'a') if args.runs else None
-    result = bench_mission(args.seeds, tuple(args.algorithms), args.scenarios, tuple(args.factors), log, args.jobs)
+    result = bench_mission(args.seeds, tuple(args.algorithms), args.scenarios, tuple(args.factors), log, args.jobs,
+                           tuple(args.variants))
     text = json.dumps(result, indent=2)
     if args.json:
         args.json.write_text(text + '\n')

@@ -282,6 +282,15 @@ class MissionMonitor:
         points = self.map_to_world(np.array(self.true_path)[:, 1:3])
         return float(np.min(self.scenario.clearance(points)))
 
+    def walked_length(self):
+        """Length of the true path from the goal's acceptance to its arrival (or the last pose) [m]."""
+        if not self.true_path or self.goal_in_force_stamp is None:
+            return None
+        truth = np.array(self.true_path)
+        end = self.reached_at if self.reached_at is not None else math.inf
+        walked = truth[(truth[:, 0] >= self.goal_in_force_stamp) & (truth[:, 0] <= end), 1:3]
+        return float(np.hypot(*np.diff(walked, axis=0).T).sum()) if len(walked) > 1 else 0.0
+
     def slam_rmse(self):
         """RMSE of the SLAM position against the ground truth sample nearest in time."""
         if not self.true_path or not self.slam_path:
@@ -312,6 +321,7 @@ class MissionMonitor:
             'goal_accepted_s': self.goal_in_force_stamp,  # sim time of the planner's acceptance (its stamp)
             'time_to_goal_s': (self.reached_at - self.goal_in_force_stamp
                                if self.reached_at is not None and self.goal_in_force_stamp is not None else None),
+            'walked_length_m': self.walked_length(),
             'wall_time_s': float(wall_time_s),
             'final_goal_error_m': self.distance_to_goal(self.true_path) if self.has_truth else None,
             'final_goal_error_belief_m': self.distance_to_goal(self.slam_path),

@@ -137,7 +137,10 @@ def test_drives_toward_the_goal_in_force_then_watchdog_stops_it(controller, ros_
     assert abs(moving.linear.y) < 1e-6 and abs(moving.angular.z) < 1e-6  # goal straight ahead
     ros_graph.spin_until(lambda: controller.errors, 10.0, '/fpi/error')
     error = controller.errors[-1]
-    assert error.header.frame_id == 'base_link' and error.longitudinal_error > 0.0 and not error.goal_reached
+    assert error.header.frame_id == 'base_link' and not error.goal_reached
+    # The default 'progress' reference: the desired pose is the robot's foot on the line (no lag along it),
+    # and the robot walks it at the default 0.16 m/s, the NAO's top forward speed.
+    assert abs(error.longitudinal_error) < 1e-6 and moving.linear.x == pytest.approx(0.16, abs=1e-3)
     assert (error.goal.x, error.goal.y) == (2.0, 0.0)
     ros_graph.node.destroy_timer(controller.pose_timer)  # the pose goes stale
     controller.wait_until_standing()

@@ -14,6 +14,7 @@ from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
 from nao_foql_msgs.msg import GoalStatus, LearningStats, ObstacleAlert
 from nao_foql_msgs.srv import PlanPath
 from nav_msgs.msg import OccupancyGrid, Path
+from nao_foql_planner.smoothing import path_clearance, path_length
 from rclpy.time import Time
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -141,17 +142,34 @@ def test_alert_gives_a_safe_latched_path_and_stats(ros_graph, algorithm):
         assert stats.episodes == len(stats.steps_per_episode) > 0
     if algorithm == 'foql_plus':
         assert stats.path_steps == shipped_optimum() and 1 <= stats.episode_optimal <= 15
-    # A late subscriber (as `ros2 topic echo` started afterwards) gets the plan, stamped with its alert.
+    # A late subscriber (as `ros2 topic echo` started afterwards) gets the plan, stamped with its alert: the
+    # checkerboard's cells on /foql/path_raw, the smoothed path the robot follows on /foql/path.
+    raw_path = ros_graph.wait_for_messages('/foql/path_raw', Path, qos=LATCHED)[0]
     path = ros_graph.wait_for_messages('/foql/path', Path, qos=LATCHED)[0]
-    assert path.header.frame_id == 'map' and path.header.stamp == alert.header.stamp
-    points = path_points(path)
-    assert len(points) == stats.path_steps + 1
+    assert path.header.frame_id == raw_path.header.frame_id == 'map'
+    assert path.header.stamp == raw_path.header.stamp == alert.header.stamp
+    raw = path_points(raw_path)
+    assert len(raw) == stats.path_steps + 1
     # From the robot's cell, or the nearest safe cell when the robot stands inside the danger area.
-    assert math.dist(points[0], (0.2, 0.0)) <= 0.1 + 1e-6, points[0]
-    np.testing.assert_allclose(np.hypot(*np.diff(points, axis=0).T), 0.1, atol=1e-6)
-    clearance = np.min(np.hypot(*(points[:, None, :] - PAPER_POINTS[None, :, :]).transpose(2, 0, 1)), axis=1)
+    assert math.dist(raw[0], (0.2, 0.0)) <= 0.1 + 1e-6, raw[0]
+    np.testing.assert_allclose(np.hypot(*np.diff(raw, axis=0).T), 0.1, atol=1e-6)
+    clearance = np.min(np.hypot(*(raw[:, None, :] - PAPER_POINTS[None, :, :]).transpose(2, 0, 1)), axis=1)
     assert clearance.min() > SAFE_DISTANCE
-    assert abs(points[-1][1]) < 1e-6 and points[-1][0] > 1.15  # back on the course beyond the obstacles
+    assert abs(raw[-1][1]) < 1e-6 and raw[-1][0] > 1.15  # back on the course beyond the obstacles
+    smoothed = path_points(path)
+    assert np.allclose(smoothed[[0, -1]], raw[[0, -1]])
+    assert path_clearance(smoothed, PAPER_POINTS) > SAFE_DISTANCE  # along every segment, not only at waypoints
+    assert path_length(smoothed) < 0.85 * path_length(raw)
+
+
+def test_with_path_smoothing_off_the_robot_follows_the_raw_cell_path(ros_graph):
+    planner = Planner(ros_graph, 'algorithm:=astar', 'path_smoothing:=false')
+    assert planner.send_goal(2.0, 0.0).status == GoalStatus.ACCEPTED
+    planner.send_alert(PAPER_POINTS)
+    path = ros_graph.wait_for_messages('/foql/path', Path, qos=LATCHED)[0]
+    raw = ros_graph.wait_for_messages('/foql/path_raw', Path, qos=LATCHED)[0]
+    assert len(path.poses) == shipped_optimum() + 1
+    assert np.array_equal(path_points(path), path_points(raw))
 
 
 def test_an_accepted_goal_is_published_with_an_empty_path_that_cancels_the_old_plan(planner, ros_graph):
@@ -288,7 +306,10 @@ def test_plan_service(planner, ros_graph):
     response = ros_graph.call(PlanPath, '/foql/plan', request, timeout=60.0)
     assert response.success, response.message
     assert response.stats.algorithm == 'optimized'
-    assert len(response.path.poses) == response.stats.path_steps + 1
+    # The path the node would follow: smoothed (the shipped path_smoothing), from the start cell to the target.
+    points = path_points(response.path)
+    assert 2 <= len(points) < response.stats.path_steps + 1
+    assert path_clearance(points, PAPER_POINTS) > SAFE_DISTANCE
 
 
 def test_unknown_algorithm_refuses_to_start(ros_graph):

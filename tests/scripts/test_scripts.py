@@ -82,7 +82,7 @@ def test_mission_bench_jobs_run_missions_at_once_in_domains_of_their_own(monkeyp
     import mission_bench
     active, lock, overlaps = {}, threading.Lock(), []
 
-    def fake_run(scenario, algorithm, seed, factor, work_dir, domain_id):
+    def fake_run(scenario, algorithm, seed, factor, work_dir, domain_id, variant):
         with lock:
             overlaps.append(domain_id in active.values())
             active[threading.get_ident()] = domain_id
@@ -102,3 +102,28 @@ def test_mission_bench_jobs_run_missions_at_once_in_domains_of_their_own(monkeyp
         logs.append((log.getvalue().splitlines(), json.dumps(figures, sort_keys=True)))  # NaN-safe
     assert logs[0] == logs[1] and not any(overlaps)
     assert json.loads(logs[0][1])['astar.alert_to_path_ms_p99'] == pytest.approx(2.97)
+
+
+def test_mission_bench_ratios_are_against_the_scenario_limit_and_variants_get_their_own_keys(monkeypatch):
+    import mission_bench
+    calls = []
+
+    def fake_run(scenario, algorithm, seed, factor, work_dir, domain_id, variant):
+        calls.append(variant)
+        seconds = {'smoothed': 20.0, 'raw': 30.0}[variant] + seed
+        return {'exit_code': 0 if seed < 2 else 4, 'reached_goal': seed < 2, 'collisions': 0,
+                'min_clearance_m': 0.3, 'time_to_goal_s': seconds, 'walked_length_m': 2.5 + seed,
+                'alert_to_path_ms': [], 'map_update_ms_p99': 1.0, 'last_line': ''}
+
+    monkeypatch.setattr(mission_bench, 'run_mission', fake_run)
+    monkeypatch.setattr(mission_bench, 'time_limit_s', lambda scenario: (2.0, 12.5))
+    figures = mission_bench.bench_mission(seeds=3, algorithms=('foql',), scenarios=['paper_two_obstacles'],
+                                          factors=(0.0,), variants=('smoothed', 'raw'))
+    assert sorted(calls) == ['raw'] * 3 + ['smoothed'] * 3
+    assert figures['paper_two_obstacles.limit_s'] == 12.5 and figures['paper_two_obstacles.shortest_safe_m'] == 2.0
+    # Seeds 0 and 1 reached the goal (seed 2 failed: not in the ratios): 20 and 21 s over 12.5 s.
+    assert figures['paper_two_obstacles.rtf0.time_to_goal_ratio'] == pytest.approx(20.5 / 12.5)
+    assert figures['paper_two_obstacles.rtf0.time_to_goal_ratio_max'] == pytest.approx(21 / 12.5)
+    assert figures['paper_two_obstacles.rtf0.path_length_ratio'] == pytest.approx(3.0 / 2.0)
+    assert figures['paper_two_obstacles.rtf0.raw.time_to_goal_ratio'] == pytest.approx(30.5 / 12.5)
+    assert figures['paper_two_obstacles.rtf0.raw.expected_rate'] == pytest.approx(2 / 3)

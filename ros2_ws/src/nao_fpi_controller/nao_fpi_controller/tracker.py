@@ -11,8 +11,9 @@ command is zero. The references differ in how x_D moves:
   it (blocked, or slower than commanded), or its heading lags x_D's by more than
   `max_heading_lag_rad` (a 90 degree corner takes the NAO about 3 s to turn),
   x_D waits for it with zero feed-forward: a reference running ahead would make
-  the robot cut across the path's corners, into the danger area. So the robot
-  stops at every corner of a checkerboard path.
+  the robot cut across the path's corners, into the danger area. In missions
+  the robot lags after every stop (the alert, a late pose), and x_D follows
+  every cell edge of a checkerboard staircase at 0.1 m/s.
 - 'progress' (the node's default): x_D is the robot's foot on the path (its
   projection, arc length s never decreasing and searched PROJECTION_WINDOW_M
   ahead, so a path that folds back is not short-cut), with the heading of the

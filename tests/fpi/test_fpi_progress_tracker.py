@@ -1,0 +1,155 @@
+"""The 'progress' reference: the robot's foot on the path, walking forward, sideways and turning at once."""
+import math
+
+import numpy as np
+import pytest
+
+from nao_fpi_controller.limits import NAO_WALK_LIMITS
+from nao_fpi_controller.tracker import PathTracker, TrackerConfig
+
+TOP = NAO_WALK_LIMITS.max_forward_mps
+
+
+def walk(path, pose=None, seconds=60.0, rate=10.0, **config):
+    """A noise-free omnidirectional walker, clamped to the NAO's limits, driven by the tracker until the goal:
+    (time to the goal or None, true poses (N, 3), commands)."""
+    tracker = PathTracker(TrackerConfig(reference='progress', walking_speed_mps=TOP, **config))
+    path = np.asarray(path, dtype=float)
+    tracker.set_path(path, 0.0)
+    if pose is None:
+        pose = [*path[0], math.atan2(*(path[1] - path[0])[::-1])]
+    pose, dt = np.array(pose, dtype=float), 1.0 / rate
+    poses, commands = [pose.copy()], []
+    for step in range(round(seconds * rate)):
+        command = tracker.update(pose, step * dt)
+        if command.goal_reached:
+            return step * dt, np.array(poses), commands
+        commands.append(command)
+        vx, vy, wz = np.clip(command.velocity, NAO_WALK_LIMITS.lower, NAO_WALK_LIMITS.upper)
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        pose = pose + dt * np.array([c * vx - s * vy, s * vx + c * vy, wz])
+        poses.append(pose.copy())
+    return None, np.array(poses), commands
+
+
+def speeds(commands):
+    return np.array([math.hypot(c.vx, c.vy) for c in commands])
+
+
+def distance_to_polyline(points, path):
+    a, b = path[:-1], path[1:]
+    d = b - a
+    t = np.clip(np.einsum('msj,sj->ms', points[:, None, :2] - a, d) / np.einsum('sj,sj->s', d, d), 0, 1)
+    return np.min(np.hypot(*(a + t[..., None] * d - points[:, None, :2]).transpose(2, 0, 1)), axis=1)
+
+
+def test_a_straight_line_is_walked_at_top_speed():
+    seconds, poses, commands = walk([[0.0, 0.0], [2.0, 0.0]])
+    assert seconds is not None and seconds <= 2.0 / TOP + 1.5  # the last centimetres slow down (approach_time_s)
+    assert np.all(speeds(commands[:100]) == pytest.approx(TOP))
+    assert np.abs(poses[:, 1]).max() < 1e-9
+
+
+def test_a_right_angle_corner_is_turned_without_stopping():
+    path = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]
+    seconds, poses, commands = walk(path)
+    assert seconds is not None and seconds < 2.0 / TOP + 4.0
+    before_the_end = speeds(commands)[:-20]
+    # Never stops: at the corner it walks sideways at up to 0.06 m/s while it turns.
+    assert before_the_end.min() >= NAO_WALK_LIMITS.max_lateral_mps * 0.9
+    # It cuts the corner by less than the one-cell direction lookahead, and overshoots outward by little.
+    assert distance_to_polyline(poses, np.array(path)).max() < 0.04
+
+
+def walked_length(poses):
+    return float(np.hypot(*np.diff(poses[:, :2], axis=0).T).sum())
+
+
+def test_on_a_staircase_the_time_reference_runs_every_cell_and_progress_walks_its_mean_direction():
+    cells = [(0.0, 0.0)]
+    for _ in range(8):
+        x, y = cells[-1]
+        cells += [(x + 0.1, y), (x + 0.1, y + 0.1)]
+    tracker = PathTracker(TrackerConfig(reference='time', walking_speed_mps=TOP))
+    tracker.set_path(cells, 0.0)
+    pose, poses = np.zeros(3), [np.zeros(3)]
+    for step in range(400):
+        command = tracker.update(pose, step * 0.1)
+        if command.goal_reached:
+            time_reference_s = step * 0.1
+            break
+        vx, vy, wz = np.clip(command.velocity, NAO_WALK_LIMITS.lower, NAO_WALK_LIMITS.upper)
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        pose = pose + 0.1 * np.array([c * vx - s * vy, s * vx + c * vy, wz])
+        poses.append(pose)
+    progress_s, progress_poses, _ = walk(cells, pose=[0.0, 0.0, math.pi / 4])
+    # x_D runs the 1.6 m of cell edges at the walking speed (10 s); the robot's foot on the path moves as fast
+    # as the robot walks near the 1.13 m diagonal.
+    assert time_reference_s >= 1.6 / TOP
+    assert progress_s <= 0.8 * time_reference_s
+    assert walked_length(progress_poses) < 1.15 < walked_length(np.array(poses))
+
+
+def test_a_staircase_is_walked_along_its_mean_direction_without_stopping_at_cells():
+    cells = [(0.0, 0.0)]
+    for _ in range(8):
+        x, y = cells[-1]
+        cells += [(x + 0.1, y), (x + 0.1, y + 0.1)]
+    seconds, poses, commands = walk(cells, pose=[0.0, 0.0, math.pi / 4])
+    assert seconds is not None
+    assert speeds(commands)[:-15].min() > 0.08   # no stop at any cell
+    assert np.abs(poses[10:-10, 2] - math.pi / 4).max() < 0.35  # the heading stays near the stairs' direction
+    assert seconds < 1.6 * 8 * 0.2 / TOP
+
+
+def test_a_robot_beside_the_path_comes_back_with_its_forward_axis():
+    seconds, poses, commands = walk([[0.0, 0.0], [3.0, 0.0]], pose=[0.0, 0.1, 0.0])
+    # Back within 1 cm in 2 s: the sideways axis alone (PI^alpha on 0.1 m, saturated at 0.06 m/s) needs 2.7 s.
+    back = np.flatnonzero(np.abs(poses[:, 1]) < 0.01)
+    assert back.size and back[0] * 0.1 <= 2.0
+    assert np.abs(poses[back[0]:, 1]).max() < 0.01
+
+
+def test_walking_sideways_the_speed_is_the_lateral_limit():
+    # The robot faces +y and the path runs along +x: only the sideways axis moves it along the path at first.
+    seconds, poses, commands = walk([[0.0, 0.0], [2.0, 0.0]], pose=[0.0, 0.0, math.pi / 2])
+    first = commands[0]
+    assert abs(first.vx) < 0.02 and first.vy == pytest.approx(-NAO_WALK_LIMITS.max_lateral_mps, abs=0.01)
+    assert first.wz == pytest.approx(-NAO_WALK_LIMITS.max_yaw_rate_rps)
+    assert seconds is not None
+
+
+def test_at_45_degrees_off_the_path_the_speed_fits_both_axes_and_keeps_the_direction():
+    tracker = PathTracker(TrackerConfig(reference='progress', walking_speed_mps=TOP))
+    tracker.set_path([[0.0, 0.0], [2.0, 0.0]], 0.0)
+    first = tracker.update([0.0, 0.0, math.pi / 4], 0.0)
+    # Along the path is -45 degrees in base_link; 0.06 m/s sideways allows 0.085 m/s in all, not 0.16 clipped
+    # to (0.113, -0.06), which would walk 28 degrees off the path.
+    assert math.atan2(first.vy, first.vx) == pytest.approx(-math.pi / 4, abs=0.03)
+    assert math.hypot(first.vx, first.vy) == pytest.approx(NAO_WALK_LIMITS.max_lateral_mps * math.sqrt(2), rel=0.03)
+
+
+def test_the_foot_does_not_jump_to_the_other_leg_of_a_hairpin():
+    # Out 1.5 m and back 0.3 m to the side; the robot starts nearer the return leg than its own.
+    path = np.array([[0.0, 0.0], [1.5, 0.0], [1.5, 0.3], [0.0, 0.3]])
+    seconds, poses, commands = walk(path, pose=[0.2, 0.2, 0.0])
+    assert seconds is not None
+    assert poses[:, 0].max() > 1.4  # it went round the hairpin instead of cutting across at the start
+    assert np.hypot(*(poses[-1, :2] - path[-1])) <= TrackerConfig().goal_tolerance_m
+
+
+def test_the_goal_is_reached_within_the_tolerance_and_latched():
+    tracker = PathTracker(TrackerConfig(reference='progress', walking_speed_mps=TOP))
+    tracker.set_path([[0.0, 0.0], [1.0, 0.0]], 0.0)
+    far = tracker.update([0.94, 0.0, 0.0], 0.1)
+    assert not far.goal_reached  # 0.06 m away: outside the 0.05 m tolerance
+    near = tracker.update([0.951, 0.0, 0.0], 0.2)
+    assert near.goal_reached and near.velocity.tolist() == [0.0, 0.0, 0.0]
+    assert tracker.update([0.5, 0.0, 0.0], 0.3).goal_reached  # latched until the next path
+
+
+@pytest.mark.parametrize('name, value', [('reference', 'carrot'), ('heading_lookahead_m', 0.0),
+                                         ('approach_time_s', math.nan)])
+def test_bad_progress_settings_are_refused(name, value):
+    with pytest.raises(ValueError, match=name):
+        TrackerConfig(**{name: value})
