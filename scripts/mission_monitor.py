@@ -32,6 +32,7 @@ GOAL_TOLERANCE_M = 0.15
 """True pose within this of the goal: reached. The controller stops within 0.05 m by its own estimate, and
 FastSLAM's error in a mission is typically 0.02-0.04 m (README), so an honest arrival is well inside it."""
 LOST_TOLERANCE_M = 0.5
+WALKED_SAMPLE_S = 0.5   # one NAO footstep (the simulator's STEP_PERIOD_S)
 LOST_DURATION_S = 2.0
 """A pose estimate this far from the truth for this long (sim time) is a lost robot, whatever it believes."""
 SAME_GOAL_M = 0.01
@@ -283,13 +284,19 @@ class MissionMonitor:
         return float(np.min(self.scenario.clearance(points)))
 
     def walked_length(self):
-        """Length of the true path from the goal's acceptance to its arrival (or the last pose) [m]."""
+        """Length of the true path from the goal's acceptance to its arrival (or the last pose) [m], sampled
+        once per footstep (WALKED_SAMPLE_S): the truth carries the simulator's motion noise at every 20 ms
+        physics step, whose tiny back-and-forth summed at that rate made a 2.55 m walk 4.33 m long."""
         if not self.true_path or self.goal_in_force_stamp is None:
             return None
         truth = np.array(self.true_path)
         end = self.reached_at if self.reached_at is not None else math.inf
-        walked = truth[(truth[:, 0] >= self.goal_in_force_stamp) & (truth[:, 0] <= end), 1:3]
-        return float(np.hypot(*np.diff(walked, axis=0).T).sum()) if len(walked) > 1 else 0.0
+        walked = truth[(truth[:, 0] >= self.goal_in_force_stamp) & (truth[:, 0] <= end)]
+        if len(walked) < 2:
+            return 0.0
+        samples = np.arange(walked[0, 0], walked[-1, 0], WALKED_SAMPLE_S)
+        index = np.append(np.searchsorted(walked[:, 0], samples), len(walked) - 1)
+        return float(np.hypot(*np.diff(walked[index, 1:3], axis=0).T).sum())
 
     def slam_rmse(self):
         """RMSE of the SLAM position against the ground truth sample nearest in time."""

@@ -198,3 +198,14 @@ def test_alert_to_path_runs_from_the_alerts_publication_to_its_paths_reception_i
     mission.node.callbacks['/foql/path'](its_path, {'received_timestamp': 20_030_000_000})  # ahead of its alert
     mission.node.callbacks['/foql/alert'](later_alert, {'source_timestamp': 20_000_000_000})
     assert mission.monitor.alert_to_path_ms == [pytest.approx(12.5), pytest.approx(30.0)]
+
+
+def test_the_walked_length_is_the_true_path_per_footstep_without_the_motion_noise(mission):
+    """A 1 m walk at 0.1 m/s whose truth jitters 2 mm across at every 20 ms step: 1 m, not 1.9 m; before the
+    goal's acceptance nothing counts."""
+    mission.truth(-0.5, 0.0, 0.5)                  # before the goal: not walked for it
+    mission.goal(1.0, 0.0, t=1.0)
+    for k in range(501):
+        t = 1.0 + 0.02 * k
+        mission.truth(0.1 * (t - 1.0), 0.002 * (-1) ** k, t)
+    assert mission.monitor.walked_length() == pytest.approx(1.0, abs=0.01)
