@@ -93,16 +93,23 @@ def median(values):
     return float(statistics.median(values)) if values else float('nan')
 
 
-def figures(runs, expected, limit=(None, None)):
-    """The figures of one group of runs (see the module docstring); limit is (shortest safe length [m], its
-    time at top speed [s]) of their scenario, for the ratios."""
+def with_ratios(run, limit):
+    """The run with issue 15's ratios against its scenario's limit (shortest safe length [m], its time at top
+    speed [s]), None where they do not apply (the goal not reached, no safe path)."""
+    shortest, limit_s = limit
+    reached = run['exit_code'] == 0 and run.get('time_to_goal_s') is not None
+    run['time_to_goal_ratio'] = run['time_to_goal_s'] / limit_s if reached and limit_s else None
+    run['path_length_ratio'] = (run['walked_length_m'] / shortest if reached and shortest
+                                and run.get('walked_length_m') is not None else None)
+    return run
+
+
+def figures(runs, expected):
+    """The figures of one group of runs (see the module docstring)."""
     ok = [run for run in runs if run['exit_code'] == EXPECTED_EXIT[expected]
           and (expected != 'reached' or (run.get('reached_goal') and not run.get('collisions')))]
-    shortest, limit_s = limit
-    reached = [run for run in runs if run['exit_code'] == 0 and run.get('time_to_goal_s') is not None]
-    time_ratios = [run['time_to_goal_s'] / limit_s for run in reached] if limit_s else []
-    length_ratios = [run['walked_length_m'] / shortest for run in reached
-                     if shortest and run.get('walked_length_m') is not None]
+    time_ratios = [run['time_to_goal_ratio'] for run in runs if run.get('time_to_goal_ratio') is not None]
+    length_ratios = [run['path_length_ratio'] for run in runs if run.get('path_length_ratio') is not None]
     latencies = [value for run in runs for value in run.get('alert_to_path_ms', [])]
     clearances = [run['min_clearance_m'] for run in runs if run.get('min_clearance_m') is not None]
     return {
@@ -135,7 +142,7 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
     free_domains = queue.Queue()
     for offset in range(jobs):
         free_domains.put(60 + (os.getpid() + 7 * offset) % 30)
-    result, everything = {}, []
+    limits = {scenario: time_limit_s(load_scenario(scenario)) for scenario in scenarios}
 
     def one(scenario, algorithm, seed, factor, work_dir, variant):
         domain_id = free_domains.get()
@@ -144,18 +151,16 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
         finally:
             free_domains.put(domain_id)
         run.update(scenario=scenario, algorithm=algorithm, seed=seed, factor=factor, variant=variant)
-        return run
+        return with_ratios(run, limits[scenario])
 
+    runs = []
     with tempfile.TemporaryDirectory(prefix='nao_foql_mission_bench_') as work_dir, \
             concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
         for scenario in scenarios:
-            expected = load_scenario(scenario).expected
-            limit = time_limit_s(load_scenario(scenario))
-            result[f'{scenario}.shortest_safe_m'], result[f'{scenario}.limit_s'] = limit
+            expected = EXPECTED_EXIT[load_scenario(scenario).expected]
             for factor, variant in ((factor, variant) for factor in factors for variant in variants):
                 futures = [pool.submit(one, scenario, algorithm, seed, factor, work_dir, variant)
                            for algorithm in algorithms for seed in range(seeds)]
-                runs = []
                 for future in futures:
                     run = future.result()
                     runs.append(run)
@@ -163,25 +168,47 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
                         log.write(json.dumps(run) + '\n')
                         log.flush()
                     print(f'mission bench: {scenario} {run["algorithm"]} seed {run["seed"]} rtf {factor:g} {variant}: '
-                          f'exit {run["exit_code"]} (expected {EXPECTED_EXIT[expected]}), '
+                          f'exit {run["exit_code"]} (expected {expected}), '
                           f'{run.get("time_to_goal_s") or float("nan"):.1f} s to the goal, clearance '
                           f'{run.get("min_clearance_m") or float("nan"):.3f} m: {run["last_line"][:100]}',
                           file=sys.stderr, flush=True)
-                key = f'{scenario}.rtf{factor:g}' + ('' if variant == DEFAULT_VARIANT else f'.{variant}')
-                for name, value in figures(runs, expected, limit).items():
-                    result[f'{key}.{name}'] = value
-                everything += [(run, expected) for run in runs if run['variant'] == variants[0]]
-    reached = [run for run, expected in everything if expected == 'reached']
-    unreachable = [run for run, expected in everything if expected == 'unreachable']
-    totals = {**figures(reached, 'reached'), **{f'unreachable_{key}': value for key, value in
-                                                 figures(unreachable, 'unreachable').items()}} if everything else {}
-    result.update(totals)
-    for algorithm in algorithms:  # the planning latency of each planner, over every scenario and factor
-        latencies = [value for run, _ in everything if run['algorithm'] == algorithm
+    return summarise(runs, limits, variants[0])
+
+
+def summarise(runs, limits, totals_variant=DEFAULT_VARIANT):
+    """The flat figures (module docstring) of runs as bench_mission records them (also read back from a
+    --runs file): per scenario x factor x variant in the order met, totals over totals_variant's runs."""
+    result, groups = {}, {}
+    for run in runs:
+        groups.setdefault((run['scenario'], run['factor'], run.get('variant', DEFAULT_VARIANT)), []).append(run)
+    for scenario in dict.fromkeys(run['scenario'] for run in runs):
+        result[f'{scenario}.shortest_safe_m'], result[f'{scenario}.limit_s'] = limits[scenario]
+    expected_of = {scenario: load_scenario(scenario).expected for scenario in limits}
+    for (scenario, factor, variant), group in groups.items():
+        key = f'{scenario}.rtf{factor:g}' + ('' if variant == DEFAULT_VARIANT else f'.{variant}')
+        for name, value in figures(group, expected_of[scenario]).items():
+            result[f'{key}.{name}'] = value
+    everything = [run for run in runs if run.get('variant', DEFAULT_VARIANT) == totals_variant]
+    reached = [run for run in everything if expected_of[run['scenario']] == 'reached']
+    unreachable = [run for run in everything if expected_of[run['scenario']] == 'unreachable']
+    if everything:
+        result.update(figures(reached, 'reached'))
+        result.update({f'unreachable_{key}': value for key, value in figures(unreachable, 'unreachable').items()})
+    for algorithm in dict.fromkeys(run['algorithm'] for run in everything):  # each planner's latency, everywhere
+        latencies = [value for run in everything if run['algorithm'] == algorithm
                      for value in run.get('alert_to_path_ms', [])]
         result[f'{algorithm}.alert_to_path_ms_p50'] = percentile(latencies, 50)
         result[f'{algorithm}.alert_to_path_ms_p99'] = percentile(latencies, 99)
     return result
+
+
+def summarise_file(path):
+    """summarise() of a --runs file (JSON lines), with the ratios computed afresh from each scenario's limit."""
+    runs = [json.loads(line) for line in Path(path).read_text().splitlines() if line.strip()]
+    limits = {scenario: time_limit_s(load_scenario(scenario)) for scenario in dict.fromkeys(r['scenario'] for r in runs)}
+    runs = [with_ratios(run, limits[run['scenario']]) for run in runs]
+    variants = list(dict.fromkeys(run.get('variant', DEFAULT_VARIANT) for run in runs))
+    return summarise(runs, limits, DEFAULT_VARIANT if DEFAULT_VARIANT in variants else variants[0])
 
 
 def main():
@@ -195,9 +222,22 @@ def main():
     parser.add_argument('--jobs', type=int, default=1, help='missions at once, each in its own ROS domain')
     parser.add_argument('--variants', nargs='+', choices=list(VARIANTS), default=[DEFAULT_VARIANT],
                         help='settings to compare (module docstring)')
+    parser.add_argument('--from-runs', type=Path, nargs='+', metavar='RUNS.jsonl',
+                        help='run nothing: the figures of runs recorded with --runs')
     args = parser.parse_args()
     if args.jobs < 1:
         parser.error('--jobs must be >= 1')
+    if args.from_runs:
+        merged = tempfile.NamedTemporaryFile('w', suffix='.jsonl', delete=False)
+        merged.write(''.join(path.read_text() for path in args.from_runs))
+        merged.close()
+        result = summarise_file(merged.name)
+        os.unlink(merged.name)
+        text = json.dumps(result, indent=2)
+        if args.json:
+            args.json.write_text(text + '\n')
+        print(text)
+        return
     log = open(args.runs, 'a') if args.runs else None
     result = bench_mission(args.seeds, tuple(args.algorithms), args.scenarios, tuple(args.factors), log, args.jobs,
                            tuple(args.variants))

@@ -153,3 +153,27 @@ def test_the_goal_is_reached_within_the_tolerance_and_latched():
 def test_bad_progress_settings_are_refused(name, value):
     with pytest.raises(ValueError, match=name):
         TrackerConfig(**{name: value})
+
+
+def test_the_smoothed_paper_path_is_walked_at_near_top_speed_and_keeps_its_clearance():
+    """The planner's smoothed avoidance path of the paper board (4 segments, rounded corners, 1.7 m):
+    walked in at most 1.15 x its length at top speed (plus the approach), never nearer an obstacle point than
+    1 cm inside the safe distance."""
+    import importlib.util
+    from pathlib import Path
+    from nao_foql_planner.planning import plan
+    from nao_foql_planner.smoothing import smooth_path
+    from nao_foql_sim.scenario import load_scenario
+    script = Path(__file__).resolve().parents[2] / 'scripts' / 'compare_learners.py'
+    spec = importlib.util.spec_from_file_location('compare_learners', script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    points, robot, goal, _ = module.avoidance_problem(load_scenario('paper_two_obstacles'))
+    result = plan(points, robot, goal, 'astar')
+    safe = result.board.config.safe_distance_m
+    smoothed = smooth_path(result.path_xy, result.board.obstacle_points, safe)
+    seconds, poses, commands = walk(smoothed.path, pose=[*robot, 0.0])
+    assert seconds is not None and seconds <= 1.15 * smoothed.length_m / TOP + 1.5
+    assert speeds(commands)[:-15].min() > 0.05
+    nearest = np.min(np.hypot(*(poses[:, None, :2] - result.board.obstacle_points[None]).transpose(2, 0, 1)), axis=1)
+    assert nearest.min() > safe - 0.01

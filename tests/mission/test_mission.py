@@ -8,6 +8,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from nav_msgs.msg import Path as PathMsg
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -48,7 +49,9 @@ def test_paper_scenario_reaches_the_goal_with_each_learner(ros_graph, tmp_path, 
     # Once bringup's progress line counts a plan, subscribe like a user's late `ros2 topic echo`.
     ros_graph.spin_until(lambda: 'plans=1' in bringup.log_tail(), 120.0, 'bringup reporting the first plan')
     late = ros_graph.wait_for_messages('/foql/path', PathMsg, qos=LATCHED, timeout=20.0)[0]
-    assert late.header.frame_id == 'map' and len(late.poses) > 10
+    late_raw = ros_graph.wait_for_messages('/foql/path_raw', PathMsg, qos=LATCHED, timeout=20.0)[0]
+    assert late.header.frame_id == late_raw.header.frame_id == 'map' and late.header.stamp == late_raw.header.stamp
+    assert len(late_raw.poses) > 10 and 2 <= len(late.poses) < len(late_raw.poses)  # cells, and smoothed
     assert ros_graph.wait_for_exit(bringup, 240.0) == 0, bringup.log_tail(40)
     summary = summary_of(tmp_path)
     assert_safe_arrival(summary)
@@ -58,7 +61,8 @@ def test_paper_scenario_reaches_the_goal_with_each_learner(ros_graph, tmp_path, 
     assert summary['slam_rmse_m'] < 0.06
     assert (tmp_path / 'report.png').stat().st_size > 10_000
     if algorithm == 'foql':
-        assert_recording_holds(record, ['/scan', '/odom', '/foql/path', '/cmd_vel'])
+        assert_recording_holds(record, ['/scan', '/odom', '/foql/path', '/foql/path_raw', '/cmd_vel'])
+        assert_no_stop_while_avoiding(record)
 
 
 def assert_recording_holds(path, topics):
@@ -73,6 +77,31 @@ def assert_recording_holds(path, topics):
         assert all(message.header.frame_id == 'map' for message in messages)
         assert len(messages[0].poses) == 0  # accepting the goal: no avoidance path yet, the straight line
         assert any(len(message.poses) > 1 for message in messages)
+
+
+def assert_no_stop_while_avoiding(path):
+    """From the avoidance path's arrival to the goal the true pose never stands still (the paper's tracker
+    stopped at the checkerboard's corners): every footstep (0.5 s of sim time) moves the robot at least 2 cm,
+    but the first second (it may turn toward the path) and the last (it slows onto the goal)."""
+    from rosbags.highlevel import AnyReader
+    with AnyReader([path]) as reader:
+        wanted = [c for c in reader.connections if c.topic in ('/foql/path', '/sim/ground_truth')]
+        truth, path_at = [], None
+        for connection, _, raw in reader.messages(connections=wanted):
+            message = reader.deserialize(raw, connection.msgtype)
+            t = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+            if connection.topic == '/foql/path' and len(message.poses) and path_at is None:
+                path_at = t
+            elif connection.topic == '/sim/ground_truth':
+                truth.append((t, message.pose.pose.position.x, message.pose.pose.position.y))
+    truth = np.array(truth)
+    assert path_at is not None
+    goal = np.array([2.0, 0.0])
+    arrived = truth[np.flatnonzero(np.hypot(*(truth[:, 1:] - goal).T) < 0.15)[0], 0]
+    samples = np.arange(path_at + 1.0, arrived - 1.0, 0.5)
+    positions = truth[np.searchsorted(truth[:, 0], samples), 1:]
+    steps = np.hypot(*np.diff(positions, axis=0).T)
+    assert steps.min() >= 0.02, f'the robot stood still while avoiding: {np.round(steps, 3).tolist()}'
 
 
 @pytest.mark.slow

@@ -104,7 +104,7 @@ def test_mission_bench_jobs_run_missions_at_once_in_domains_of_their_own(monkeyp
     assert json.loads(logs[0][1])['astar.alert_to_path_ms_p99'] == pytest.approx(2.97)
 
 
-def test_mission_bench_ratios_are_against_the_scenario_limit_and_variants_get_their_own_keys(monkeypatch):
+def test_mission_bench_ratios_are_against_the_scenario_limit_and_variants_get_their_own_keys(monkeypatch, tmp_path):
     import mission_bench
     calls = []
 
@@ -117,8 +117,9 @@ def test_mission_bench_ratios_are_against_the_scenario_limit_and_variants_get_th
 
     monkeypatch.setattr(mission_bench, 'run_mission', fake_run)
     monkeypatch.setattr(mission_bench, 'time_limit_s', lambda scenario: (2.0, 12.5))
+    log = __import__('io').StringIO()
     figures = mission_bench.bench_mission(seeds=3, algorithms=('foql',), scenarios=['paper_two_obstacles'],
-                                          factors=(0.0,), variants=('smoothed', 'raw'))
+                                          factors=(0.0,), variants=('smoothed', 'raw'), log=log)
     assert sorted(calls) == ['raw'] * 3 + ['smoothed'] * 3
     assert figures['paper_two_obstacles.limit_s'] == 12.5 and figures['paper_two_obstacles.shortest_safe_m'] == 2.0
     # Seeds 0 and 1 reached the goal (seed 2 failed: not in the ratios): 20 and 21 s over 12.5 s.
@@ -127,3 +128,7 @@ def test_mission_bench_ratios_are_against_the_scenario_limit_and_variants_get_th
     assert figures['paper_two_obstacles.rtf0.path_length_ratio'] == pytest.approx(3.0 / 2.0)
     assert figures['paper_two_obstacles.rtf0.raw.time_to_goal_ratio'] == pytest.approx(30.5 / 12.5)
     assert figures['paper_two_obstacles.rtf0.raw.expected_rate'] == pytest.approx(2 / 3)
+    # The recorded runs give the same figures again (--from-runs).
+    runs_file = tmp_path / 'runs.jsonl'
+    runs_file.write_text(log.getvalue())
+    assert json.dumps(mission_bench.summarise_file(runs_file), sort_keys=True) == json.dumps(figures, sort_keys=True)

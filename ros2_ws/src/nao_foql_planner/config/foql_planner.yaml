@@ -45,3 +45,8 @@ foql_planner:
     off_board: mask             # mask | danger
     max_steps_per_episode: 1000
     stable_episodes: 5
+    # The path the robot follows (nao_foql_planner/smoothing.py, docs/planner.md): the cell path smoothed
+    # into shortcuts and rounded corners that keep safe_distance_m from every obstacle point, on /foql/path;
+    # the cell path itself is always on /foql/path_raw. false: follow the raw cell path (the paper's).
+    path_smoothing: true
+    corner_radius_m: 0.3        # largest arc of a smoothed corner [m]; 0: sharp corners
