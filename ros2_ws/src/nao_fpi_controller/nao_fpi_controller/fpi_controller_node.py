@@ -1,5 +1,10 @@
 """ROS node `fpi_controller`: tracks /foql/path (or the straight line to the goal) on /cmd_vel_nav.
 
+By default (`reference: progress`, tracker.py) the desired pose is the robot's
+foot on the path and the robot walks it at 0.16 m/s forward, sideways and
+turning at once, without stopping at corners; `reference: time` is the paper's
+desired pose running along the path at walking_speed_mps.
+
 The goal is the one in force on /foql/goal (foql_planner validates /goal_pose
 and publishes what it accepts there; its stamp identifies it). The desired
 trajectory is the avoidance path followed by the straight line from its end to
