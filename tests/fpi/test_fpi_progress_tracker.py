@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from nao_fpi_controller.limits import NAO_WALK_LIMITS
-from nao_fpi_controller.tracker import PathTracker, TrackerConfig
+from nao_fpi_controller.tracker import SETTLE_TIMEOUT_S, PathTracker, TrackerConfig
 
 TOP = NAO_WALK_LIMITS.max_forward_mps
 
@@ -86,7 +86,7 @@ def test_on_a_staircase_the_time_reference_runs_every_cell_and_progress_walks_it
     # x_D runs the 1.6 m of cell edges at the walking speed (10 s); the robot's foot on the path moves as fast
     # as the robot walks near the 1.13 m diagonal.
     assert time_reference_s >= 1.6 / TOP
-    assert progress_s <= 0.8 * time_reference_s
+    assert progress_s <= 0.85 * time_reference_s
     assert walked_length(progress_poses) < 1.15 < walked_length(np.array(poses))
 
 
@@ -98,7 +98,8 @@ def test_a_staircase_is_walked_along_its_mean_direction_without_stopping_at_cell
     seconds, poses, commands = walk(cells, pose=[0.0, 0.0, math.pi / 4])
     assert seconds is not None
     assert speeds(commands)[:-15].min() > 0.08   # no stop at any cell
-    assert np.abs(poses[10:-10, 2] - math.pi / 4).max() < 0.35  # the heading stays near the stairs' direction
+    away = np.hypot(*(poses[:, :2] - cells[-1]).T) > 0.2         # before the last cell, where it settles
+    assert np.abs(poses[10:][away[10:], 2] - math.pi / 4).max() < 0.35  # the heading: near the stairs' direction
     assert seconds < 1.6 * 8 * 0.2 / TOP
 
 
@@ -117,6 +118,15 @@ def test_walking_sideways_the_speed_is_the_lateral_limit():
     assert abs(first.vx) < 0.02 and first.vy == pytest.approx(-NAO_WALK_LIMITS.max_lateral_mps, abs=0.01)
     assert first.wz == pytest.approx(-NAO_WALK_LIMITS.max_yaw_rate_rps)
     assert seconds is not None
+
+
+def test_with_the_way_on_behind_it_the_robot_turns_on_the_spot_instead_of_walking_backward_blind():
+    tracker = PathTracker(TrackerConfig(reference='progress', walking_speed_mps=TOP))
+    tracker.set_path([[0.0, 0.0], [2.0, 0.0]], 0.0)
+    behind = tracker.update([0.0, 0.0, math.pi / 2 + 0.01], 0.0)   # just over 90 degrees: turn only
+    assert behind.vx == 0.0 and abs(behind.vy) < 1e-9 and behind.wz == pytest.approx(-NAO_WALK_LIMITS.max_yaw_rate_rps)
+    seconds, poses, _ = walk([[0.0, 0.0], [2.0, 0.0]], pose=[0.0, 0.0, math.pi])
+    assert seconds is not None and poses[:, 0].min() >= -1e-9      # never a step backward, away from the goal
 
 
 def test_at_45_degrees_off_the_path_the_speed_fits_both_axes_and_keeps_the_direction():
@@ -138,14 +148,30 @@ def test_the_foot_does_not_jump_to_the_other_leg_of_a_hairpin():
     assert np.hypot(*(poses[-1, :2] - path[-1])) <= TrackerConfig().goal_tolerance_m
 
 
-def test_the_goal_is_reached_within_the_tolerance_and_latched():
+def test_the_goal_is_reached_within_the_tolerance_once_settled_and_latched():
     tracker = PathTracker(TrackerConfig(reference='progress', walking_speed_mps=TOP))
     tracker.set_path([[0.0, 0.0], [1.0, 0.0]], 0.0)
-    far = tracker.update([0.94, 0.0, 0.0], 0.1)
-    assert not far.goal_reached  # 0.06 m away: outside the 0.05 m tolerance
-    near = tracker.update([0.951, 0.0, 0.0], 0.2)
-    assert near.goal_reached and near.velocity.tolist() == [0.0, 0.0, 0.0]
-    assert tracker.update([0.5, 0.0, 0.0], 0.3).goal_reached  # latched until the next path
+    assert not tracker.update([0.94, 0.0, 0.0], 0.1).goal_reached   # 0.06 m away: outside the 0.05 m tolerance
+    inside = tracker.update([0.951, 0.0, 0.0], 0.2)                  # inside, but still walking at 0.044 m/s
+    assert not inside.goal_reached and inside.vx > 0.02
+    settled = tracker.update([0.985, 0.0, 0.0], 0.3)                 # 1.5 cm: the command is down to 0.014 m/s
+    assert settled.goal_reached and settled.velocity.tolist() == [0.0, 0.0, 0.0]
+    assert tracker.update([0.5, 0.0, 0.0], 0.4).goal_reached         # latched until the next path
+
+
+def test_a_robot_inside_the_tolerance_that_does_not_settle_arrives_after_the_settle_timeout():
+    tracker = PathTracker(TrackerConfig(reference='progress', walking_speed_mps=TOP))
+    tracker.set_path([[0.0, 0.0], [1.0, 0.0]], 0.0)
+    t = 0.1
+    while t < 0.1 + SETTLE_TIMEOUT_S - 1e-9:                         # blocked 4 cm short, commanded 0.036 m/s
+        assert not tracker.update([0.96, 0.0, 0.0], t).goal_reached
+        t += 0.1
+    assert tracker.update([0.96, 0.0, 0.0], t + 0.1).goal_reached
+
+
+def test_on_walked_missions_the_robot_stops_nearer_the_goal_than_the_tolerance_edge():
+    seconds, poses, _ = walk([[0.0, 0.0], [1.0, 0.3], [2.0, 0.0]])
+    assert seconds is not None and np.hypot(*(poses[-1, :2] - [2.0, 0.0])) < 0.025
 
 
 @pytest.mark.parametrize('name, value', [('reference', 'carrot'), ('heading_lookahead_m', 0.0),

@@ -29,9 +29,19 @@ command is zero. The references differ in how x_D moves:
   largest up to walking_speed_mps whose forward and lateral components both fit
   the walking limits at the current heading error (walking sideways is slower:
   0.06 against 0.16 m/s), and slows to remaining / approach_time_s for the last
-  metres. e has then no longitudinal part but at the path's end: the
+  metres. When the way on lies more than 90 degrees off the heading, the robot
+  turns on the spot first: the head laser looks forward, and walking backward
+  blind (0.08 m/s allowed) while turning round degraded FastSLAM on
+  facing_away (RMSE 0.07-0.14 m against 0.02) and had the safety stop's scan
+  blind along the motion. e has then no longitudinal part but at the path's end: the
   correction acts across the path and on the heading. Nothing waits, so the
-  robot does not stop at corners.
+  robot does not stop at corners. The goal is reached within the tolerance once
+  the robot has settled: its translation command down to SETTLED_SPEED_MPS
+  (the PI^alpha's kp e at 2.2 cm), or SETTLE_TIMEOUT_S inside it. Stopping at
+  the first tick inside, as the time reference does, left the robot 4.7-5 cm
+  from the goal by its own estimate in every bench run, and FastSLAM's end
+  error of up to 0.1 m then put it outside the mission's 0.15 m truth
+  tolerance in 1 of 20 paper missions.
 """
 from dataclasses import dataclass
 from typing import Sequence
@@ -51,6 +61,8 @@ REFERENCES = ('time', 'progress')
 DEFAULT_HEADING_LOOKAHEAD_M = 0.3
 DIRECTION_LOOKAHEAD_M = PATH_SPACING_M
 DEFAULT_APPROACH_TIME_S = 1.0
+SETTLED_SPEED_MPS = 0.02
+SETTLE_TIMEOUT_S = 2.0
 PROJECTION_WINDOW_M = 0.5
 """How far ahead of its progress the robot's foot is searched [m]: several control periods at top speed, less
 than the path's folds (a projection onto the whole path would jump across a U-shaped one)."""
@@ -273,6 +285,7 @@ class PathTracker:
         self._progress = 0.0
         self._last_time = None
         self._goal_reached = False
+        self._inside_since = None   # when the robot came within the goal tolerance (progress: it then settles)
         self.reconfigure(config)
 
     def reconfigure(self, config: TrackerConfig) -> None:
@@ -303,12 +316,14 @@ class PathTracker:
         self._progress = 0.0
         self._last_time = float(t)
         self._goal_reached = False
+        self._inside_since = None
 
     def clear(self) -> None:
         """Drop the path (the robot holds still until the next one)."""
         self.trajectory = None
         self.controller.reset()
         self._goal_reached = False
+        self._inside_since = None
 
     def update(self, pose, t: float) -> TrackingCommand:
         """Return the command for the robot at pose (x, y, yaw) in the map frame at time t [s]."""
@@ -329,13 +344,17 @@ class PathTracker:
         error = to_robot_frame(difference, pose[2])
         position_error = float(np.hypot(difference[0], difference[1]))
         finished = self._progress >= self.trajectory.length - 1e-9
-        if self._goal_reached or (finished and position_error <= self.config.goal_tolerance_m):
-            if not self._goal_reached:
-                self.controller.reset()
-            self._goal_reached = True
-            command, correction = np.zeros(3), np.zeros(3)
-        else:
+        inside = finished and position_error <= self.config.goal_tolerance_m
+        self._inside_since = (self._inside_since if self._inside_since is not None else t) if inside else None
+        if not self._goal_reached:
             command, correction = self.controller.step(error, feedforward)
+            settled = (self.config.reference == 'time' or np.hypot(command[0], command[1]) <= SETTLED_SPEED_MPS
+                       or t - self._inside_since >= SETTLE_TIMEOUT_S) if inside else False
+            if settled:
+                self.controller.reset()
+                self._goal_reached = True
+        if self._goal_reached:
+            command, correction = np.zeros(3), np.zeros(3)
         return TrackingCommand(
             vx=float(command[0]), vy=float(command[1]), wz=float(command[2]),
             longitudinal_error=float(error[0]), lateral_error=float(error[1]), heading_error=float(error[2]),
@@ -367,13 +386,13 @@ class PathTracker:
         direction = (float(np.arctan2(towards[1], towards[0])) if np.hypot(*towards) > 1e-3
                      else trajectory.chord_heading(s, DIRECTION_LOOKAHEAD_M))
         speed = min(self.speed, (trajectory.length - s) / config.approach_time_s)
-        off_heading = direction - pose[2]
+        off_heading = wrap_angle(direction - pose[2])
         along, across = np.cos(off_heading), np.sin(off_heading)
         limits = config.limits
         if along > 1e-9:
             speed = min(speed, limits.max_forward_mps / along)
         elif along < -1e-9:
-            speed = min(speed, limits.max_backward_mps / -along)
+            speed = 0.0  # the way on lies behind the robot's side: turn on the spot first (module docstring)
         if abs(across) > 1e-9:
             speed = min(speed, limits.max_lateral_mps / abs(across))
         turn_rate = wrap_angle(trajectory.chord_heading(s + speed * period, config.heading_lookahead_m)
