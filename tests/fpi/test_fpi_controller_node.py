@@ -226,6 +226,10 @@ def test_runtime_parameters_are_validated_and_applied(controller, ros_graph):
     assert ros_graph.get_parameters('fpi_controller', 'kp_longitudinal', 'kp_heading') == \
         {'kp_longitudinal': 0.9, 'kp_heading': 0.9}
     assert not ros_graph.set_parameters('fpi_controller', rate_hz=20.0)[0].successful  # read-only
+    refused = ros_graph.set_parameters('fpi_controller', reference='carrot')[0]
+    assert not refused.successful and 'reference' in refused.reason and 'progress' in refused.reason
+    assert ros_graph.set_parameters('fpi_controller', reference='time')[0].successful  # the paper's, at runtime
+    assert ros_graph.get_parameters('fpi_controller', 'reference') == {'reference': 'time'}
     assert ros_graph.set_parameters('fpi_controller', walking_speed_mps=0.03, max_forward_mps=0.04)[0].successful
     controller.send_goal(2.0, 0.0)
     controller.wait_for_command(lambda c: c.linear.x > 0.01, 'walking')
