@@ -5,7 +5,7 @@ fpi_controller:
     reference: progress        # progress: the robot's foot on the path, no stop at corners | time: the paper's x_D(t)
     walking_speed_mps: 0.16    # speed along the path (clamped to max_forward_mps); the paper walks 0.1
     heading_lookahead_m: 0.3   # progress: heading of the chord to the path point this far ahead [m]
-    approach_time_s: 1.0       # progress: speed <= remaining length / this, for the last metres [s]
+    approach_time_s: 0.5       # progress: speed <= remaining length / this, for the last metres [s]
     goal_tolerance_m: 0.05
     memory_s: 30.0             # Grunwald-Letnikov short memory (docs/fpi.md: accuracy vs length)
     max_lead_m: 0.15           # time: the desired pose waits when the robot is this far behind [m]
