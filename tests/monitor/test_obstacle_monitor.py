@@ -240,19 +240,6 @@ def test_an_obstacle_beside_the_middle_of_a_long_smoothed_segment_asks_for_a_new
     assert alert is not None and 'rest of the path' in alert.reason
 
 
-def test_a_path_leaving_the_danger_area_is_not_unsafe_but_one_that_brings_the_robot_nearer_is():
-    """Inside the danger area (0.25 m from known points), a path that recedes from them is followed; a path
-    that passes 0.20 m from them, nearer than the robot stands, asks for a new plan."""
-    points = [[0.25, 0.0]] * 3 + [[0.25, 0.01]] * 3
-    robot = exact(points)
-    robot.map.mark_reported((0.0, 0.0), 1.5)      # seen when the alert was raised: known
-    robot.monitor.path_received([(0.0, 0.0), (0.0, 0.6), (1.0, 0.6)])        # straight away from them
-    assert robot.decide(pose=(0.0, 0.0, math.pi / 2), goal=(1.0, 0.6)) is None
-    robot.monitor.path_received([(0.0, 0.0), (0.45, 0.2), (1.0, 0.6)])       # passes 0.20 m from them
-    alert = robot.decide(pose=(0.0, 0.0, 0.4), goal=(1.0, 0.6))
-    assert alert is not None and 'rest of the path' in alert.reason
-
-
 def test_the_path_already_walked_is_not_validated():
     robot = Robot()
     robot.scan([(0.5, 0.0, 0.05)], (0.11, 0.0, 0.0))

@@ -146,20 +146,3 @@ def test_a_robot_inside_the_danger_area_leaves_it_from_where_it_stands_without_c
     assert smoothed.path[1][0] > 0.15 + 1e-9   # it does not walk back to the first cell
     without = smooth_path(raw, pole, SAFE, 0.0)
     assert smoothed.length_m < math.dist(robot, raw[0]) + without.length_m
-
-
-def test_leaving_the_danger_area_may_not_pass_nearer_another_point_than_the_safe_distance():
-    """The robot stands 0.25 m from pole A, inside the danger area. The direct way to the far corner recedes
-    from A but passes pole B at 0.27 m: above the robot's own clearance, under the safe 0.3 m. It is refused
-    (the rule is per point, not the robot's smallest clearance)."""
-    robot = np.array([0.0, 0.0])
-    pole_a = np.array([-0.2, -0.15])
-    pole_b = np.array([0.5, 0.5]) + np.array([1.0, -1.0]) / math.sqrt(2) * 0.27
-    raw = np.array([[0.0, 0.1], [0.0, 0.5], [0.0, 1.0], [0.5, 1.0], [1.0, 1.0]])
-    poles = np.array([pole_a, pole_b])
-    result = shortcut(np.vstack([robot, raw]), poles, SAFE, leave_from_start=True)
-    assert not np.array_equal(result, [robot, raw[-1]])
-    assert path_clearance(result, pole_b[None]) > SAFE
-    # Without pole B, the direct way is taken: it recedes from A.
-    alone = shortcut(np.vstack([robot, raw]), pole_a[None], SAFE, leave_from_start=True)
-    assert np.array_equal(alone, [robot, raw[-1]])

@@ -45,8 +45,6 @@ import numpy as np
 
 from nao_foql_planner.smoothing import polyline_distances, rest_of_path
 
-RECEDING_TOLERANCE_M = 0.02
-"""A map cell centre lies up to 1.8 cm (half a 2.5 cm cell's diagonal) from the return the planner saw."""
 WALKING, AWAITING_PLAN, FOLLOWING, HOLDING = 'walking', 'awaiting_plan', 'following', 'holding'
 
 
@@ -142,9 +140,7 @@ class ObstacleMonitor:
 
     def _path_violations(self, robot_xy):
         """Map points within path_clearance of the path from the robot's foot on it on (segments, not
-        waypoints: a smoothed path's segments are long) that the path takes the robot nearer to than it
-        stands now (by more than RECEDING_TOLERANCE_M): a robot inside the danger area leaves it by a
-        path that recedes from what is near it (smoothing.shortcut), and that path is not unsafe."""
+        waypoints: a smoothed path's segments are long)."""
         if not len(self._path):
             return 0
         rest = rest_of_path(self._path, robot_xy)
@@ -152,9 +148,7 @@ class ObstacleMonitor:
         points = self.map.occupied_points(robot_xy, reach)
         if not len(points):
             return 0
-        along = polyline_distances(points, rest)
-        nearer = along < np.hypot(*(points - robot_xy).T) - RECEDING_TOLERANCE_M
-        return int(np.count_nonzero((along < self.config.path_clearance) & nearer))
+        return int(np.count_nonzero(polyline_distances(points, rest) < self.config.path_clearance))
 
     def update(self, pose, goal_xy, t):
         """An Alert if the map (already updated with the scan taken at t) must trigger at pose (x, y, yaw)."""

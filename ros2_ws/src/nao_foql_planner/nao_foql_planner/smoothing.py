@@ -87,13 +87,11 @@ def path_length(path) -> float:
     return float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
 
 
-def shortcut(path, points, safe_distance: float, leave_from_start: bool = False) -> np.ndarray:
+def shortcut(path, points, safe_distance: float, first_clearance: float | None = None) -> np.ndarray:
     """The shortest polyline through a subsequence of `path`'s waypoints whose new segments keep more than
-    safe_distance from every point (pass 1 of the module docstring). With leave_from_start (the first waypoint
-    is a robot inside the danger area), a segment from the first waypoint may also pass a point nearer than
-    the safe distance if it is nearest to it at its start: the robot leaves by the shortest way that takes it
-    closer to nothing. The obstacle monitor's path check applies the same rule (the rest of a path is unsafe
-    only where it comes nearer a point than the robot already is), so such a path is not refused at once."""
+    safe_distance from every point (pass 1 of the module docstring). With first_clearance, segments from the
+    first waypoint need only keep at least that much (a robot inside the danger area leaves it by the shortest
+    way that comes no closer to anything than it already is)."""
     path = np.asarray(path, dtype=float).reshape(-1, 2)
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     count = len(path)
@@ -106,13 +104,10 @@ def shortcut(path, points, safe_distance: float, leave_from_start: bool = False)
         ends = path[i + 1:]
         lengths = np.hypot(*(ends - path[i]).T)
         if len(points):
-            distances = segment_distances(points, np.repeat(path[i:i + 1], len(ends), axis=0), ends)
-            visible = distances.min(axis=0) > safe_distance + CLEARANCE_TOLERANCE_M
-            if i == 0 and leave_from_start:
-                # Per point: beyond the safe distance, or nearest at the start itself (the segment recedes from it).
-                at_start = np.hypot(*(points - path[0]).T)[:, None]
-                visible |= np.all((distances > safe_distance + CLEARANCE_TOLERANCE_M)
-                                  | (distances >= at_start - CLEARANCE_TOLERANCE_M), axis=0)
+            clearance = segment_distances(points, np.repeat(path[i:i + 1], len(ends), axis=0), ends).min(axis=0)
+            visible = clearance > safe_distance + CLEARANCE_TOLERANCE_M
+            if i == 0 and first_clearance is not None:
+                visible |= clearance >= first_clearance - CLEARANCE_TOLERANCE_M
         else:
             visible = np.ones(len(ends), dtype=bool)
         visible[0] = True  # the raw step itself
@@ -186,9 +181,8 @@ def smooth_path(path, points, safe_distance: float, corner_radius_m: float = 0.3
 
     start_xy: the robot's own position, when the path begins elsewhere (the planner moves a start inside the
     danger area to the nearest safe cell, up to a cell or more away, often behind the robot). The smoothed
-    path then begins at the robot and may leave from it by a segment that takes it closer to no point
-    (shortcut's leave_from_start): the robot need not walk back to that cell first (2-3 s on the paper
-    mission).
+    path then begins at the robot and may leave from it by a segment that comes no closer to any point than
+    the robot already stands: the robot need not walk back to that cell first (2-3 s on the paper mission).
     """
     raw = np.asarray(path, dtype=float).reshape(-1, 2)
     points = np.asarray(points, dtype=float).reshape(-1, 2)
@@ -198,14 +192,19 @@ def smooth_path(path, points, safe_distance: float, corner_radius_m: float = 0.3
         raise ValueError(f'corner_radius_m must be a finite number >= 0 m, got {corner_radius_m!r}')
     if not np.all(np.isfinite(raw)) or not np.all(np.isfinite(points)):
         raise ValueError('path and obstacle points must be finite')
-    raw_with_start = raw
+    first_clearance = None
     if start_xy is not None:
         start = np.asarray(start_xy, dtype=float).reshape(1, 2)
         if not np.all(np.isfinite(start)):
             raise ValueError(f'start_xy must be finite, got {start_xy!r}')
         if len(raw) and math.dist(start[0], raw[0]) > 1e-9:
+            first_clearance = (float(np.hypot(*(points - start[0]).T).min()) if len(points) else math.inf)
             raw_with_start = np.vstack([start, raw])
-    straight = shortcut(raw_with_start, points, safe_distance, leave_from_start=raw_with_start is not raw)
+        else:
+            raw_with_start = raw
+    else:
+        raw_with_start = raw
+    straight = shortcut(raw_with_start, points, safe_distance, first_clearance)
     smooth, rounded = round_corners(straight, points, safe_distance, corner_radius_m)
     return SmoothedPath(raw=raw, path=smooth, raw_length_m=path_length(raw), length_m=path_length(smooth),
                         clearance_m=path_clearance(smooth, points), corners=max(len(straight) - 2, 0),
