@@ -106,43 +106,18 @@ def test_the_paper_board_path_becomes_a_few_segments_and_keeps_the_safe_distance
 
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(min_value=0, max_value=10 ** 6), radius=st.sampled_from([0.0, 0.15, 0.3, 0.6]),
-       algorithm=st.sampled_from(['astar', 'foql_plus']),
-       offset=st.one_of(st.none(), st.tuples(st.floats(-0.15, 0.15), st.floats(-0.15, 0.15))))
-def test_on_generated_boards_the_smoothed_path_never_comes_closer_than_the_safe_distance(seed, radius, algorithm,
-                                                                                          offset):
+       algorithm=st.sampled_from(['astar', 'foql_plus']))
+def test_on_generated_boards_the_smoothed_path_never_comes_closer_than_the_safe_distance(seed, radius, algorithm):
     """Property: the smoothed path is no closer to any obstacle point than min(safe distance, the raw
-    polyline's clearance, and, when it starts from the robot's own position off the first cell, the robot's
-    clearance there), keeps both ends, and is not longer than the raw path (from the robot: than the step
-    to its first cell and the raw path)."""
+    polyline's clearance), keeps both ends, and is not longer than the raw path."""
     points, robot, goal = boards.random_problem(seed)
     result = plan(points, robot, goal, algorithm, seed=seed)
     assert result.success
-    safe, obstacles = result.board.config.safe_distance_m, result.board.obstacle_points
-    start = None if offset is None else result.path_xy[0] + np.array(offset)
-    smoothed = smooth_path(result.path_xy, obstacles, safe, radius, start_xy=start)
-    bound = min(safe, path_clearance(result.path_xy, obstacles))
-    raw_length = smoothed.raw_length_m
-    if start is not None:
-        bound = min(bound, float(np.hypot(*(obstacles - start).T).min()))
-        raw_length += float(np.hypot(*(result.path_xy[0] - start)))
+    safe = result.board.config.safe_distance_m
+    smoothed = smooth_path(result.path_xy, result.board.obstacle_points, safe, radius)
+    raw_clearance = path_clearance(result.path_xy, result.board.obstacle_points)
     dense = np.vstack([np.linspace(a, b, 20) for a, b in zip(smoothed.path[:-1], smoothed.path[1:])])
-    assert path_clearance(dense, obstacles) >= bound - 1e-9
-    assert smoothed.clearance_m >= bound - 1e-9
-    assert smoothed.path[0] == pytest.approx(result.path_xy[0] if start is None else start)
-    assert smoothed.path[-1] == pytest.approx(result.path_xy[-1])
-    assert smoothed.length_m <= raw_length + 1e-9
-
-
-def test_a_robot_inside_the_danger_area_leaves_it_from_where_it_stands_without_coming_closer():
-    # The robot stands 0.25 m from a pole (safe distance 0.3); the raw path goes back to the safe cell behind
-    # it and round the pole. The smoothed path starts at the robot and never comes nearer than 0.25 m.
-    pole = np.array([[0.5, 0.0]])
-    robot = np.array([0.25, 0.0])
-    raw = np.array([[0.15, 0.0], [0.15, 0.1], [0.15, 0.2], [0.15, 0.3], [0.25, 0.3], [0.35, 0.3], [0.45, 0.3],
-                    [0.55, 0.3], [0.65, 0.3], [0.75, 0.3], [0.85, 0.3], [0.85, 0.2], [0.85, 0.1], [0.85, 0.0]])
-    smoothed = smooth_path(raw, pole, SAFE, 0.0, start_xy=robot)
-    assert smoothed.path[0] == pytest.approx(robot)
-    assert smoothed.clearance_m >= 0.25 - 1e-9
-    assert smoothed.path[1][0] > 0.15 + 1e-9   # it does not walk back to the first cell
-    without = smooth_path(raw, pole, SAFE, 0.0)
-    assert smoothed.length_m < math.dist(robot, raw[0]) + without.length_m
+    assert path_clearance(dense, result.board.obstacle_points) >= min(safe, raw_clearance) - 1e-9
+    assert smoothed.clearance_m >= min(safe, raw_clearance) - 1e-9
+    assert smoothed.path[0] == pytest.approx(result.path_xy[0]) and smoothed.path[-1] == pytest.approx(result.path_xy[-1])
+    assert smoothed.length_m <= smoothed.raw_length_m + 1e-9

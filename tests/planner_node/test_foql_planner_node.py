@@ -156,15 +156,9 @@ def test_alert_gives_a_safe_latched_path_and_stats(ros_graph, algorithm):
     clearance = np.min(np.hypot(*(raw[:, None, :] - PAPER_POINTS[None, :, :]).transpose(2, 0, 1)), axis=1)
     assert clearance.min() > SAFE_DISTANCE
     assert abs(raw[-1][1]) < 1e-6 and raw[-1][0] > 1.15  # back on the course beyond the obstacles
-    # The smoothed path leaves from the robot itself (inside the danger area, 0.1 m ahead of the first cell)
-    # and comes no closer to any point than it stands, along every segment, not only at waypoints.
     smoothed = path_points(path)
-    robot = np.array([0.2, 0.0])
-    assert np.allclose(smoothed[0], robot) and np.allclose(smoothed[-1], raw[-1])
-    robot_clearance = np.hypot(*(PAPER_POINTS - robot).T).min()
-    assert robot_clearance < SAFE_DISTANCE
-    assert path_clearance(smoothed, PAPER_POINTS) >= robot_clearance - 1e-9
-    assert path_clearance(smoothed[1:], PAPER_POINTS) > SAFE_DISTANCE  # once out of the danger area
+    assert np.allclose(smoothed[[0, -1]], raw[[0, -1]])
+    assert path_clearance(smoothed, PAPER_POINTS) > SAFE_DISTANCE  # along every segment, not only at waypoints
     assert path_length(smoothed) < 0.85 * path_length(raw)
 
 
@@ -315,7 +309,7 @@ def test_plan_service(planner, ros_graph):
     # The path the node would follow: smoothed (the shipped path_smoothing), from the start cell to the target.
     points = path_points(response.path)
     assert 2 <= len(points) < response.stats.path_steps + 1
-    assert path_clearance(points[1:], PAPER_POINTS) > SAFE_DISTANCE and np.allclose(points[0], (0.2, 0.0))
+    assert path_clearance(points, PAPER_POINTS) > SAFE_DISTANCE
 
 
 def test_unknown_algorithm_refuses_to_start(ros_graph):

@@ -346,16 +346,14 @@ class FoqlPlannerNode(Node):
         self.raw_path_publisher.publish(path_message(raw_xy, stamp))
         self.path_publisher.publish(path_message(followed_xy, stamp))
 
-    def followed_path(self, result, robot):
-        """The path the robot at `robot` follows: result's cell path, smoothed against the board's obstacle
-        points from the robot's own position unless path_smoothing is off; and a few words on what smoothing
-        did for the log."""
+    def followed_path(self, result):
+        """The path the robot follows: result's cell path, smoothed against the board's obstacle points
+        unless path_smoothing is off; and a few words on what smoothing did for the log."""
         settings = self.settings
-        if not settings.path_smoothing or len(result.path_xy) < 2:
+        if not settings.path_smoothing or len(result.path_xy) < 3:
             return result.path_xy, ''
         points = result.board.obstacle_points if result.board is not None else np.empty((0, 2))
-        smoothed = smooth_path(result.path_xy, points, settings.planner.safe_distance_m, settings.corner_radius_m,
-                               start_xy=robot)
+        smoothed = smooth_path(result.path_xy, points, settings.planner.safe_distance_m, settings.corner_radius_m)
         return smoothed.path, (f'; smoothed to {smoothed.corners + 1} segments ({smoothed.rounded} corners '
                                f'rounded), {smoothed.length_m:.2f} m instead of {smoothed.raw_length_m:.2f} m')
 
@@ -416,7 +414,7 @@ class FoqlPlannerNode(Node):
             self.plans += 1
             self.stats_publisher.publish(stats)
             if result.success:
-                followed, smoothing = self.followed_path(result, robot)
+                followed, smoothing = self.followed_path(result)
                 self.publish_path(result.path_xy, followed, alert.header.stamp)
                 self.route = followed
                 self.progress.new_route(self.now_s())
@@ -448,7 +446,7 @@ class FoqlPlannerNode(Node):
             return response
         response.success = result.success
         response.message = result.message
-        response.path = path_message(self.followed_path(result, robot)[0] if result.success else result.path_xy, stamp)
+        response.path = path_message(self.followed_path(result)[0] if result.success else result.path_xy, stamp)
         response.stats = stats
         return response
 

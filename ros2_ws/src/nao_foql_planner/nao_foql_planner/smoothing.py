@@ -87,11 +87,9 @@ def path_length(path) -> float:
     return float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
 
 
-def shortcut(path, points, safe_distance: float, first_clearance: float | None = None) -> np.ndarray:
+def shortcut(path, points, safe_distance: float) -> np.ndarray:
     """The shortest polyline through a subsequence of `path`'s waypoints whose new segments keep more than
-    safe_distance from every point (pass 1 of the module docstring). With first_clearance, segments from the
-    first waypoint need only keep at least that much (a robot inside the danger area leaves it by the shortest
-    way that comes no closer to anything than it already is)."""
+    safe_distance from every point (pass 1 of the module docstring)."""
     path = np.asarray(path, dtype=float).reshape(-1, 2)
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     count = len(path)
@@ -104,10 +102,8 @@ def shortcut(path, points, safe_distance: float, first_clearance: float | None =
         ends = path[i + 1:]
         lengths = np.hypot(*(ends - path[i]).T)
         if len(points):
-            clearance = segment_distances(points, np.repeat(path[i:i + 1], len(ends), axis=0), ends).min(axis=0)
-            visible = clearance > safe_distance + CLEARANCE_TOLERANCE_M
-            if i == 0 and first_clearance is not None:
-                visible |= clearance >= first_clearance - CLEARANCE_TOLERANCE_M
+            visible = segment_distances(points, np.repeat(path[i:i + 1], len(ends), axis=0), ends).min(axis=0) \
+                > safe_distance + CLEARANCE_TOLERANCE_M
         else:
             visible = np.ones(len(ends), dtype=bool)
         visible[0] = True  # the raw step itself
@@ -176,14 +172,8 @@ class SmoothedPath:
     rounded: int             # of which became arcs
 
 
-def smooth_path(path, points, safe_distance: float, corner_radius_m: float = 0.3, start_xy=None) -> SmoothedPath:
-    """Shortcuts, then rounded corners (module docstring); both keep the clearance the raw path had.
-
-    start_xy: the robot's own position, when the path begins elsewhere (the planner moves a start inside the
-    danger area to the nearest safe cell, up to a cell or more away, often behind the robot). The smoothed
-    path then begins at the robot and may leave from it by a segment that comes no closer to any point than
-    the robot already stands: the robot need not walk back to that cell first (2-3 s on the paper mission).
-    """
+def smooth_path(path, points, safe_distance: float, corner_radius_m: float = 0.3) -> SmoothedPath:
+    """Shortcuts, then rounded corners (module docstring); both keep the clearance the raw path had."""
     raw = np.asarray(path, dtype=float).reshape(-1, 2)
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     if not (math.isfinite(safe_distance) and safe_distance > 0.0):
@@ -192,19 +182,7 @@ def smooth_path(path, points, safe_distance: float, corner_radius_m: float = 0.3
         raise ValueError(f'corner_radius_m must be a finite number >= 0 m, got {corner_radius_m!r}')
     if not np.all(np.isfinite(raw)) or not np.all(np.isfinite(points)):
         raise ValueError('path and obstacle points must be finite')
-    first_clearance = None
-    if start_xy is not None:
-        start = np.asarray(start_xy, dtype=float).reshape(1, 2)
-        if not np.all(np.isfinite(start)):
-            raise ValueError(f'start_xy must be finite, got {start_xy!r}')
-        if len(raw) and math.dist(start[0], raw[0]) > 1e-9:
-            first_clearance = (float(np.hypot(*(points - start[0]).T).min()) if len(points) else math.inf)
-            raw_with_start = np.vstack([start, raw])
-        else:
-            raw_with_start = raw
-    else:
-        raw_with_start = raw
-    straight = shortcut(raw_with_start, points, safe_distance, first_clearance)
+    straight = shortcut(raw, points, safe_distance)
     smooth, rounded = round_corners(straight, points, safe_distance, corner_radius_m)
     return SmoothedPath(raw=raw, path=smooth, raw_length_m=path_length(raw), length_m=path_length(smooth),
                         clearance_m=path_clearance(smooth, points), corners=max(len(straight) - 2, 0),
