@@ -7,7 +7,7 @@ VENV := .venv
 VPY := $(VENV)/bin/python
 MSGS := ros2_ws/src/nao_foql_msgs
 MSGS_BUILD := build/nao_foql_msgs
-PY_PACKAGES := nao_foql_sim nao_fastslam nao_foql_planner nao_fpi_controller nao_safety
+PY_PACKAGES := nao_foql_sim nao_fastslam nao_foql_planner nao_fpi_controller nao_safety nao_live_view
 PY_PACKAGE_FILES := $(foreach p,$(PY_PACKAGES),ros2_ws/src/$(p)/setup.py ros2_ws/src/$(p)/setup.cfg ros2_ws/src/$(p)/package.xml)
 MSGS_FILES := $(MSGS)/CMakeLists.txt $(MSGS)/package.xml $(wildcard $(MSGS)/msg/*.msg $(MSGS)/srv/*.srv)
 

@@ -42,6 +42,7 @@ from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
 from mission_monitor import EXIT_COLLISION, EXIT_FAILED, EXIT_REACHED, EXIT_TIMEOUT, MissionMonitor  # noqa: E402
 from process_guard import die_with_parent  # noqa: E402
+from nao_live_view.exposure import is_loopback, no_authentication_warning  # noqa: E402
 from nao_foql_sim.scenario import ScenarioError, load_scenario  # noqa: E402
 
 SRC = REPO_ROOT / 'ros2_ws' / 'src'
@@ -70,6 +71,7 @@ NODE_SPECS = {spec.name: spec for spec in (
     NodeSpec('foql_planner', 'nao_foql_planner', 'nao_foql_planner.foql_planner_node'),
     NodeSpec('fpi_controller', 'nao_fpi_controller', 'nao_fpi_controller.fpi_controller_node'),
     NodeSpec('safety_stop', 'nao_safety', 'nao_safety.safety_stop_node'),
+    NodeSpec('live_view', 'nao_live_view', 'nao_live_view.live_view_node'),
 )}
 ROBOT_NODE = {'sim': 'nao_sim', 'nao': 'nao_bridge'}
 GRAPH_NODES = ['fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller', 'safety_stop']
@@ -180,7 +182,17 @@ def parse_args(argv=None):
                         help='override one ROS parameter of one node (repeatable)')
     parser.add_argument('--real-time-factor', type=float, help='simulator speed (0 = as fast as possible)')
     parser.add_argument('--quiet', action='store_true', help='do not echo node logs (they are in the run dir)')
+    parser.add_argument('--foxglove', action='store_true',
+                        help='also start live_view: every topic over the Foxglove WebSocket protocol (README '
+                             '"Watch it live")')
+    parser.add_argument('--foxglove-port', type=int, default=8765, help='its port (default 8765)')
+    parser.add_argument('--foxglove-host', default='127.0.0.1',
+                        help='the address it binds to (default 127.0.0.1; the protocol has no authentication)')
     args = parser.parse_args(argv)
+    if not 0 <= args.foxglove_port <= 65535:
+        parser.error(f'--foxglove-port {args.foxglove_port}: expected 0-65535')
+    if (args.foxglove_port != 8765 or args.foxglove_host != '127.0.0.1') and not args.foxglove:
+        parser.error('--foxglove-port and --foxglove-host go with --foxglove')
     if args.robot == 'nao' and not args.nao_ip:
         parser.error('--robot nao needs --nao-ip')
     if args.role and args.nodes:
@@ -217,6 +229,7 @@ def node_overrides(args, scenario):
         overrides['nao_sim'].append(f'real_time_factor:={args.real_time_factor}')
     if args.algorithm:
         overrides['foql_planner'].append(f'algorithm:={args.algorithm}')
+    overrides['live_view'] += [f'port:={args.foxglove_port}', f'host:={args.foxglove_host}']
     if args.nao_ip:
         overrides['nao_bridge'].append(f'nao_ip:={args.nao_ip}')
     if args.nao_port:
@@ -257,6 +270,8 @@ class Bringup:
         robot_half = [ROBOT_NODE[args.robot], 'safety_stop']
         halves = {'robot': (robot_half, WORKSTATION_NODES), 'workstation': (WORKSTATION_NODES, robot_half)}
         selected, self.peers = halves[args.role] if args.role else (args.nodes or robot_half[:1] + GRAPH_NODES, [])
+        if args.foxglove and 'live_view' not in selected:
+            selected = list(selected) + ['live_view']
         self.specs = [NODE_SPECS[name] for name in selected]
         self.processes = []
         self.stop_requested = None
@@ -276,6 +291,12 @@ class Bringup:
                                               self.args.quiet, self.run_dir))
         print(f'bringup: started {", ".join(spec.name for spec in self.specs)} ({self.discovery_text()}); '
               f'to watch from another terminal: export {self.discovery_text(" ")}', flush=True)
+        if self.args.foxglove:
+            print(f'bringup: live view on ws://{self.args.foxglove_host}:{self.args.foxglove_port} (Foxglove: Open '
+                  f'connection > Foxglove WebSocket; layout docs/foxglove/nao_foql_layout.json)', flush=True)
+            if not is_loopback(self.args.foxglove_host):
+                print(f'bringup: warning: {no_authentication_warning(self.args.foxglove_host, self.args.foxglove_port)}',
+                      file=sys.stderr, flush=True)
 
     def discovery_text(self, separator=', '):
         keys = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_STATIC_PEERS')

@@ -14,7 +14,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 SRC = REPO / 'ros2_ws/src'
-PYTHON_PACKAGES = ['nao_foql_sim', 'nao_fastslam', 'nao_foql_planner', 'nao_fpi_controller', 'nao_safety']
+PYTHON_PACKAGES = ['nao_foql_sim', 'nao_fastslam', 'nao_foql_planner', 'nao_fpi_controller', 'nao_safety', 'nao_live_view']
 VENV = Path(sys.prefix)
 
 

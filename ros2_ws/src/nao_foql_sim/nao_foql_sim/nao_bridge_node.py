@@ -35,6 +35,7 @@ from nao_foql_sim.naoqi_client import ConnectionSettings, NaoqiError
 from nao_foql_sim.naoqi_laser import MISSING_BEAM_VALUES
 from nao_foql_sim.naoqi_link import SCAN_SOURCES, LinkConfig, RobotLink, check_positive
 from nao_foql_sim.parameters import Spec, declare, watch
+from nao_foql_sim.robot_description import publish_robot_description
 from nao_foql_sim.stop_signals import StopSignals
 from nao_foql_sim.walker import WalkLimits
 
@@ -133,6 +134,7 @@ class NaoBridgeNode(Node):
 
         self.odom_publisher = self.create_publisher(Odometry, '/odom', 10)
         self.joint_publisher = self.create_publisher(JointState, '/joint_states', 10)
+        self.description_publisher = publish_robot_description(self)
         self.scan_publisher = (self.create_publisher(LaserScan, '/scan', qos_profile_sensor_data)
                                if self.config.scan_source == 'laser_head' else None)
         self.sonar_publishers = ([self.create_publisher(Range, topic, 10) for topic in ('sonar/left', 'sonar/right')]

@@ -34,6 +34,7 @@ from std_srvs.srv import Trigger
 from nao_foql_sim.pacing import (
     TIME_EPSILON_S, CommandLockstep, LockstepConfig, Permit, RealTimePacer, fallback_real_time_factor)
 from nao_foql_sim.parameters import Spec, declare, watch
+from nao_foql_sim.robot_description import publish_robot_description
 from nao_foql_sim.scenario import load_scenario
 from nao_foql_sim.simulation import SimConfig, Simulation
 from nao_foql_sim.stop_signals import StopSignals
@@ -143,6 +144,7 @@ class SimNode(Node):
         self.truth_publisher = self.create_publisher(Odometry, '/sim/ground_truth', 10)
         self.joint_publisher = self.create_publisher(JointState, '/joint_states', 10)
         self.status_publisher = self.create_publisher(SimStatus, '/sim/status', 10)
+        self.description_publisher = publish_robot_description(self)
         self.create_subscription(Twist, '/cmd_vel', self.on_cmd_vel, 10)
         self.create_service(Trigger, '/sim/reset', self.on_reset)
         if self.config.gui:
