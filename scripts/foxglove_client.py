@@ -8,8 +8,10 @@ endian). The payload of a ros2msg/cdr channel is the CDR message as the
 publisher serialized it (rclpy.serialization.deserialize_message reads it).
 """
 import json
+import socket
 import struct
 import time
+from urllib.parse import urlparse
 from dataclasses import dataclass
 
 from websockets.exceptions import ConnectionClosed
@@ -29,18 +31,30 @@ class Message:
 
 
 class FoxgloveClient:
-    def __init__(self, url, timeout=20.0, retry=True):
-        """Connect to url; with retry, keep trying until timeout (a client started before the server)."""
+    def __init__(self, url, timeout=20.0, retry=True, receive_buffer=None):
+        """Connect to url; with retry, keep trying until timeout (a client started before the server).
+
+        receive_buffer: SO_RCVBUF of the socket [bytes], small to make a client that stops reading fall
+        behind sooner.
+        """
         deadline = time.monotonic() + timeout
+        host, port = urlparse(url).hostname, urlparse(url).port
         while True:
+            sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            if receive_buffer:
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, receive_buffer)
             try:
-                self.ws = connect(url, subprotocols=[SUBPROTOCOL], max_size=None, open_timeout=timeout,
+                sock.settimeout(timeout)
+                sock.connect((host, port))
+                self.ws = connect(url, sock=sock, subprotocols=[SUBPROTOCOL], max_size=None, open_timeout=timeout, legacy=True,
                                   close_timeout=1.0)
                 break
             except (ConnectionRefusedError, OSError):
+                sock.close()
                 if not retry or time.monotonic() > deadline:
                     raise
                 time.sleep(0.1)
+        self.sock = sock
         self.server_info = None
         self.channels = {}          # topic -> the advertised channel (id, topic, encoding, schemaName, schema...)
         self._subscriptions = {}    # subscription id -> topic
@@ -115,6 +129,11 @@ class FoxgloveClient:
             (found if message.topic == topic else self.pending).append(message)
         self.pending.extend(found[count:])
         return found[:count]
+
+    def drop(self):
+        """Vanish without a goodbye: the TCP connection reset, as a killed client leaves it."""
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack('ii', 1, 0))
+        self.sock.close()
 
     def close(self):
         try:

@@ -1,0 +1,200 @@
+"""The live view on the whole graph: `bringup.py --foxglove` on a free port, read by Foxglove-protocol clients.
+
+One graph for the module (bringup at real-time factor 1, as a user watches
+it); the clients speak the Foxglove WebSocket protocol (subprotocol
+foxglove.sdk.v1, scripts/foxglove_client.py). The first client connects
+before the graph is up (it retries), as a user who opens Foxglove first.
+"""
+import signal
+import socket
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from nav_msgs.msg import Path as PathMsg
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import LaserScan
+from std_msgs.msg import String
+from geometry_msgs.msg import Twist
+
+from foxglove_client import FoxgloveClient
+from nao_foql_sim.robot_model import urdf_path
+from nao_live_view.ros2_schema import message_definition
+from protobuf_reader import frame_transforms
+from rosgraph import RosGraph
+
+REPO = Path(__file__).resolve().parents[2]
+BRINGUP = REPO / 'scripts' / 'bringup.py'
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+GRAPH_TOPICS = {
+    '/scan', '/odom', '/joint_states', '/clock', '/sim/ground_truth', '/sim/status', '/robot_description',
+    '/slam/pose', '/slam/landmarks', '/slam/landmark_markers', '/slam/particles', '/slam/map_to_odom',
+    '/foql/alert', '/foql/local_map', '/foql/monitor/checked', '/foql/goal', '/foql/goal_status', '/foql/path',
+    '/foql/stats', '/cmd_vel_nav', '/fpi/error', '/cmd_vel', '/safety_stop/state', '/goal_pose'}
+"""README's node graph: every topic a node publishes (and bringup's /goal_pose)."""
+BACKLOG = 64
+STALL_S = 12.0
+"""The kernel buffers about 4 MB of a stalled connection (tcp_wmem) before the server's per-client backlog
+(BACKLOG messages here) fills; all channels carry about 0.5 MB/s, so the stall must last longer than 8 s."""
+
+
+def free_port():
+    with socket.socket() as probe:
+        probe.bind(('127.0.0.1', 0))
+        return probe.getsockname()[1]
+
+
+class LiveGraph:
+    def __init__(self, graph, run_dir):
+        self.graph, self.port = graph, free_port()
+        self.url = f'ws://127.0.0.1:{self.port}'
+        self.bringup = graph.start('bringup', [
+            sys.executable, str(BRINGUP), '--quiet', '--domain-id', str(graph.domain_id), '--run-dir', str(run_dir),
+            '--real-time-factor', '1', '--timeout', '240', '--foxglove', '--foxglove-port', str(self.port),
+            '--param', f'live_view:message_backlog_size:={BACKLOG}'])
+        self.bringup.may_exit = True
+        self.run_dir = run_dir
+
+    def node_log(self, name):
+        path = self.run_dir / f'{name}.log'
+        return path.read_text() if path.exists() else ''
+
+
+@pytest.fixture(scope='module')
+def live(tmp_path_factory):
+    work = tmp_path_factory.mktemp('live_view')
+    graph = RosGraph(work)
+    try:
+        live = LiveGraph(graph, work / 'run')
+        # The client starts before the graph: it retries until the server is up.
+        live.first_client = FoxgloveClient(live.url, timeout=90.0)
+        yield live
+        live.first_client.close()
+        live.bringup.popen.send_signal(signal.SIGINT)
+        code = graph.wait_for_exit(live.bringup, 60.0)
+        assert code == 0, live.bringup.log_tail(40)
+        assert 'live_view exited' not in live.bringup.log_tail(40)
+    finally:
+        graph.close()
+
+
+def raw_messages(graph, topic, msg_type, qos):
+    received = []
+    graph.node.create_subscription(msg_type, topic, received.append, qos, raw=True)
+    return received
+
+
+@pytest.mark.slow
+def test_every_graph_topic_is_a_channel_and_scan_and_path_arrive_as_the_nodes_published_them(live):
+    client, graph = live.first_client, live.graph
+    channels = client.wait_for_channels(GRAPH_TOPICS, timeout=90.0)
+    types = dict((topic, kinds[0]) for topic, kinds in graph.node.get_topic_names_and_types())
+    for topic, channel in channels.items():
+        assert channel['encoding'] == 'cdr' and channel['schemaEncoding'] == 'ros2msg', channel
+        assert channel['schemaName'] == types[topic]
+        assert channel['schema'] == message_definition(types[topic]), topic
+    assert client.channels['/tf']['schemaName'] == 'foxglove.FrameTransforms'
+
+    scans = raw_messages(graph, '/scan', LaserScan, qos_profile_sensor_data)
+    paths = raw_messages(graph, '/foql/path', PathMsg, LATCHED)
+    graph.spin_until(lambda: len(scans) >= 2 and paths, 30.0, 'the probe receiving /scan and /foql/path')
+    client.subscribe('/scan', '/foql/path', '/tf', '/robot_description')
+
+    # Byte for byte what the simulator published (the probe, subscribed first, saw the same samples).
+    relayed = client.messages('/scan', 5, timeout=30.0)
+    graph.spin_until(lambda: sum(m.payload in scans for m in relayed) >= 4, 5.0,
+                     'the probe receiving the relayed scans (best effort: one may be lost)')
+    decoded = [deserialize_message(m.payload, LaserScan) for m in relayed]
+    assert all(scan.header.frame_id == 'laser' and len(scan.ranges) == 667 for scan in decoded)
+
+    relayed_path = client.messages('/foql/path', 1, timeout=20.0)[0]   # latched: the plan in force
+    graph.spin_until(lambda: relayed_path.payload in paths, 5.0, 'the probe receiving the relayed path')
+    assert deserialize_message(relayed_path.payload, PathMsg).header.frame_id == 'map'
+
+    description = client.messages('/robot_description', 1, timeout=20.0)[0]
+    assert deserialize_message(description.payload, String).data == urdf_path().read_text()
+
+    seen = {}
+    for message in client.messages('/tf', 20, timeout=20.0):
+        for parent, child, translation, rotation in frame_transforms(message.payload):
+            seen[(parent, child)] = translation
+    assert {('map', 'odom'), ('odom', 'base_link'), ('base_link', 'laser')} <= set(seen), seen
+    assert seen[('base_link', 'laser')] == pytest.approx((0.0, 0.0, 0.57959))
+
+
+@pytest.mark.slow
+def test_a_client_that_stops_reading_does_not_delay_cmd_vel(live):
+    """A client subscribed to everything stops reading for STALL_S: /cmd_vel keeps its rate and a second client
+    its scans; the stalled client, once it reads again, gets the newest data (the oldest was dropped)."""
+    graph = live.graph
+    commands = []
+    graph.node.create_subscription(Twist, '/cmd_vel', lambda msg: commands.append(time.monotonic()), 10)
+    reader = FoxgloveClient(live.url, timeout=20.0)
+    staller = FoxgloveClient(live.url, timeout=20.0, receive_buffer=4096)
+    for client in (reader, staller):
+        client.wait_for_channels(GRAPH_TOPICS, timeout=30.0)
+    reader.subscribe('/scan', '/clock')
+    staller.subscribe(*GRAPH_TOPICS)
+    graph.spin_until(lambda: len(commands) >= 5, 20.0, '/cmd_vel flowing')
+
+    def window(seconds, read_staller):
+        """(/cmd_vel rate, its largest gap, the reader's /scan rate) over seconds of wall time."""
+        start, first, scans = time.monotonic(), len(commands), 0
+        while time.monotonic() - start < seconds:
+            graph.executor.spin_once(timeout_sec=0.01)
+            while (message := reader.poll(0.0)) is not None:
+                scans += message.topic == '/scan'
+                if message.topic == '/clock':
+                    reader.pending = reader.pending[-1:] + [message]
+            while read_staller and staller.poll(0.0) is not None:
+                staller.pending.clear()
+        stamps = commands[first:]
+        gaps = [b - a for a, b in zip(stamps, stamps[1:])]
+        return len(stamps) / seconds, max(gaps, default=seconds), scans / seconds
+
+    window(3.0, read_staller=True)                               # the relay's subscriptions settle
+    base_rate, base_gap, base_scans = window(4.0, read_staller=True)
+    last_read = staller.messages('/clock', 1, timeout=20.0)[0]
+    stall_rate, stall_gap, stall_scans = window(STALL_S, read_staller=False)
+    print(f'/cmd_vel {base_rate:.1f} Hz (largest gap {base_gap * 1e3:.0f} ms) with both clients reading, '
+          f'{stall_rate:.1f} Hz ({stall_gap * 1e3:.0f} ms) while one stopped; the other\'s /scan '
+          f'{base_scans:.1f} -> {stall_scans:.1f} Hz')
+    assert stall_rate >= 0.8 * base_rate and stall_gap < max(0.5, 2.0 * base_gap)
+    assert stall_scans >= 0.7 * base_scans
+
+    # Reading again it catches up with the newest data: what could not be sent was dropped on the way (the
+    # oldest first), so its /clock jumps forward; the reading client shows where "now" is.
+    now = deserialize_message(reader.pending[-1].payload, Clock).clock.sec
+    clocks = [deserialize_message(last_read.payload, Clock).clock]
+    deadline = time.monotonic() + 30.0
+    while clocks[-1].sec < now:
+        assert time.monotonic() < deadline, f'the stalled client never caught up: {clocks[-1].sec} < {now}'
+        clocks.append(deserialize_message(staller.messages('/clock', 1, timeout=20.0)[0].payload, Clock).clock)
+    seconds = [c.sec + c.nanosec * 1e-9 for c in clocks]
+    jump = max(b - a for a, b in zip(seconds, seconds[1:]))
+    print(f'the stalled client caught up after {len(clocks)} /clock messages; its largest step {jump:.2f} s')
+    assert jump > 1.0, f'no /clock message was dropped for the stalled client (largest step {jump:.3f} s)'
+    staller.close()
+    reader.close()
+
+
+@pytest.mark.slow
+def test_a_client_killed_mid_stream_leaves_the_others_served(live):
+    first = FoxgloveClient(live.url, timeout=20.0)
+    second = FoxgloveClient(live.url, timeout=20.0)
+    for client in (first, second):
+        client.wait_for_channels(['/scan', '/odom'], timeout=30.0)
+        client.subscribe('/scan', '/odom')
+        client.messages('/scan', 2, timeout=20.0)
+    first.drop()                                                  # reset, no close handshake
+    assert len(second.messages('/scan', 10, timeout=20.0)) == 10
+    third = FoxgloveClient(live.url, timeout=20.0)
+    third.wait_for_channels(GRAPH_TOPICS, timeout=30.0)
+    third.subscribe('/odom')
+    third.messages('/odom', 5, timeout=20.0)
+    second.close()
+    third.close()
+    assert live.bringup.running() and 'Traceback' not in live.node_log('live_view')
