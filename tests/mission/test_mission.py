@@ -58,7 +58,8 @@ def test_paper_scenario_reaches_the_goal_with_each_learner(ros_graph, tmp_path, 
     assert summary['slam_rmse_m'] < 0.06
     assert (tmp_path / 'report.png').stat().st_size > 10_000
     if algorithm == 'foql':
-        assert_recording_holds(record, ['/scan', '/odom', '/foql/path', '/cmd_vel'])
+        assert_recording_holds(record, ['/scan', '/odom', '/foql/path', '/cmd_vel', '/robot_description', '/tf',
+                                        '/tf_static'])
 
 
 def assert_recording_holds(path, topics):
