@@ -19,6 +19,8 @@ from venv_bootstrap import ensure_venv
 
 ensure_venv()
 
+from progress_bars import progress, say  # noqa: E402
+
 SECTIONS = {
     'planner': 'compare_learners:bench_planner',
     'fastslam': 'nao_fastslam.benchmark:bench_fastslam',
@@ -29,6 +31,7 @@ SECTIONS = {
     'sim_lockstep': 'nao_foql_sim.lockstep_bench:bench_lockstep',
     'bridge': 'bridge_bench:bench_bridge',
     'network': 'network_bench:bench_network',
+    'live_view': 'live_view_bench:bench_live_view',
 }
 
 
@@ -40,7 +43,7 @@ def run_section(name):
            if not isinstance(value, (int, float)) or isinstance(value, bool)}
     if bad:
         raise TypeError(f'benchmark {name} returned non-numeric figures: {bad}')
-    print(f'bench: {name} done in {time.perf_counter() - started:.1f} s: {figures}', file=sys.stderr)
+    say(f'bench: {name} done in {time.perf_counter() - started:.1f} s: {figures}')
     return figures
 
 
@@ -51,8 +54,10 @@ def main():
     parser.add_argument('--json', required=True, metavar='PATH', help='where to write the JSON result')
     args = parser.parse_args()
     result = {'cpu_count': os.cpu_count(), 'python': platform.python_version()}
-    for name in args.only or list(SECTIONS):
-        result[name] = run_section(name)
+    with progress(args.only or list(SECTIONS), unit='section', desc='bench') as sections:
+        for name in sections:
+            sections.set_postfix_str(name)
+            result[name] = run_section(name)
     with open(args.json, 'w') as output:
         json.dump(result, output, indent=2)
         output.write('\n')

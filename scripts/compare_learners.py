@@ -50,6 +50,7 @@ from nao_foql_planner.plots import (plot_fis_surface, plot_memberships, plot_opt
                                     plot_tentative_steps)
 from nao_foql_planner.referee import optimal_steps
 from nao_foql_sim.scenario import Scenario, load_scenario
+from progress_bars import progress
 
 LASER_FOV_RAD = math.radians(240.0)
 LASER_BEAMS = 667
@@ -171,19 +172,16 @@ def parse_overrides(pairs: list[str]) -> dict:
 
 
 class ProgressBar:
-    """A one-line progress bar on stderr."""
+    """Seeds done, as a tqdm bar on stderr shown only on a terminal (progress_bars.progress)."""
 
-    def __init__(self, total: int, width: int = 30):
-        self.total, self.width, self.done, self.began = total, width, 0, time.perf_counter()
+    def __init__(self, total: int):
+        self.total, self.bar = total, progress(total=total, unit='seed')
 
     def advance(self, label: str, count: int = 1):
-        self.done += count
-        filled = round(self.width * self.done / self.total)
-        elapsed = time.perf_counter() - self.began
-        sys.stderr.write(f'\r[{"#" * filled}{"." * (self.width - filled)}] {self.done}/{self.total} seeds  {label:12s} {elapsed:6.1f} s')
-        if self.done == self.total:
-            sys.stderr.write('\n')
-        sys.stderr.flush()
+        self.bar.set_description_str(label, refresh=False)
+        self.bar.update(count)
+        if self.bar.n >= self.total:
+            self.bar.close()
 
 
 def seeds_progress(bar: ProgressBar, label: str):

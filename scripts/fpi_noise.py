@@ -28,6 +28,7 @@ from nao_fpi_controller.fractional import FractionalIntegrator
 from nao_fpi_controller.limits import DEFAULT_WALKING_SPEED_MPS
 from nao_fpi_controller.tracker import (DEFAULT_RATE_HZ, DesiredTrajectory, PathTracker, TrackerConfig,
                                         validate_path, wrap_angle)
+from progress_bars import progress
 
 # A representative avoidance path of the paper's scenario on the 0.1 m checkerboard:
 # below the obstacle near (0.6, 0.1), above the one near (1.3, -0.3), back on the line at x = 1.5.
@@ -116,8 +117,12 @@ def run_metrics(run: dict) -> dict:
 
 def experiment(path, q: float, seeds: int, **options) -> tuple[dict, dict]:
     """Run every controller on every seed; return the summary and the runs."""
-    runs = {name: [simulate(path, gains, q, seed, **options) for seed in range(seeds)]
-            for name, gains in CONTROLLERS.items()}
+    runs = {name: [] for name in CONTROLLERS}
+    with progress(total=len(CONTROLLERS) * seeds, unit='run', desc='fpi_noise') as bar:
+        for name, gains in CONTROLLERS.items():
+            for seed in range(seeds):
+                runs[name].append(simulate(path, gains, q, seed, **options))
+                bar.update()
     summary = {'q': q, 'seeds': seeds, 'path_length_m': DesiredTrajectory(path, 1.0).length, 'controllers': {}}
     for name, controller_runs in runs.items():
         per_seed = [run_metrics(run) for run in controller_runs]
@@ -217,7 +222,7 @@ def memory_sweep(path, q: float, seeds: int, lengths, rate_hz: float) -> list[di
     """Accuracy of the GL integral, closed-loop tracking and step cost against the memory length."""
     sample_time = 1.0 / rate_hz
     rows = []
-    for length in lengths:
+    for length in progress(lengths, unit='memory length', desc='memory sweep'):
         per_seed = [run_metrics(simulate(path, PAPER_GAINS, q, seed, rate_hz=rate_hz, memory_s=length * sample_time))
                     for seed in range(seeds)]
         rows.append({

@@ -37,6 +37,7 @@ ensure_venv()
 
 from nao_foql_planner.planning import PLANNERS as ALGORITHMS  # noqa: E402
 from nao_foql_sim.scenario import load_scenario, shipped_scenarios  # noqa: E402
+from progress_bars import progress  # noqa: E402
 
 BRINGUP = Path(__file__).resolve().parent / 'bringup.py'
 FACTORS = (1.0, 0.0)
@@ -113,7 +114,8 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
         return run
 
     with tempfile.TemporaryDirectory(prefix='nao_foql_mission_bench_') as work_dir, \
-            concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
+            concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool, \
+            progress(total=len(scenarios) * len(factors) * len(algorithms) * seeds, unit='mission') as bar:
         for scenario in scenarios:
             expected = load_scenario(scenario).expected
             for factor in factors:
@@ -122,6 +124,7 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
                 runs = []
                 for future in futures:
                     run = future.result()
+                    bar.update()
                     runs.append(run)
                     if log is not None:
                         log.write(json.dumps(run) + '\n')
