@@ -1,5 +1,6 @@
 """The live_view node alone: topics that appear later, get a second type or vanish; the address it binds to;
 bringup's --foxglove flags."""
+import os
 import socket
 import subprocess
 import sys
@@ -82,3 +83,15 @@ def test_a_port_in_use_stops_bringup_naming_live_view_and_another_host_is_warned
     out = bringup.log_tail(80)
     assert 'warning: the Foxglove WebSocket server listens on 0.0.0.0' in out and 'no authentication' in out
     assert 'node live_view died with exit code 2' in out and 'Address already in use' in out
+
+
+@pytest.mark.parametrize('assignment, named', [('executor:=fast', 'executor must be one of'),
+                                               ('tf_topic:=tf', 'tf_topic must be an absolute topic name'),
+                                               ('port:=70000', 'port')])
+def test_a_bad_parameter_stops_the_node_with_exit_code_2_naming_it(tmp_path, assignment, named):
+    env = dict(os.environ, ROS_LOG_DIR=str(tmp_path), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    result = subprocess.run([sys.executable, '-m', 'nao_live_view.live_view_node', '--ros-args', '-p', assignment,
+                             '-p', 'port:=0' if not assignment.startswith('port') else 'host:=127.0.0.1'],
+                            capture_output=True, text=True, timeout=60, env=env)
+    assert result.returncode == 2, result.stderr
+    assert named in result.stderr

@@ -17,7 +17,9 @@ from /slam/map_to_odom, odom -> base_link from /odom, base_link -> laser from
 The server (foxglove-sdk) keeps a bounded backlog per client
 (`message_backlog_size`, the oldest message dropped when it is full), so a
 slow or vanished client costs memory up to that bound and never blocks a
-callback. It binds to 127.0.0.1 unless `host` says otherwise; the protocol
+callback. It spins on rclpy's EventsExecutor (experimental in Jazzy; half the
+CPU per relayed message of the SingleThreadedExecutor, which `executor`
+selects instead). It binds to 127.0.0.1 unless `host` says otherwise; the protocol
 has no authentication, so another address is warned about.
 """
 import importlib
@@ -54,7 +56,10 @@ SPECS = [
     Spec('message_backlog_size', 1024, 'messages queued per client; the oldest is dropped when it is full',
          low=1, high=1_000_000),
     Spec('tf_topic', '/tf', 'channel of the foxglove.FrameTransforms (map -> odom -> base_link -> laser)'),
+    Spec('executor', 'events', 'events: rclpy.experimental.EventsExecutor (half the CPU per relayed message, '
+         'README "Watch it live"); single_threaded: rclpy\'s SingleThreadedExecutor'),
 ]
+EXECUTORS = ('events', 'single_threaded')
 def message_class(type_name):
     """The Python class of 'pkg/msg/Name' (imported by name, as `ros2 topic echo` finds it)."""
     package, kind, name = type_name.split('/')
@@ -70,6 +75,8 @@ def build(values):
     """Check the parameter values (ValueError naming the bad one)."""
     if not values['host'].strip():
         raise ValueError('host must not be empty')
+    if values['executor'] not in EXECUTORS:
+        raise ValueError(f'executor must be one of {", ".join(EXECUTORS)}, got {values["executor"]!r}')
     if not values['tf_topic'].startswith('/'):
         raise ValueError(f'tf_topic must be an absolute topic name, got {values["tf_topic"]!r}')
     return values
@@ -98,7 +105,7 @@ class LiveViewNode(Node):
     def __init__(self):
         super().__init__('live_view')
         values = build(declare(self, SPECS))
-        self.host, self.tf_topic = values['host'], values['tf_topic']
+        self.host, self.tf_topic, self.executor_kind = values['host'], values['tf_topic'], values['executor']
         self.table = TopicTable(reserved=[self.tf_topic])
         self.relays = {}
         self.tree = FrameTree()
@@ -272,7 +279,11 @@ def main(args=None):
         print(f'live_view: refusing to start: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor = SingleThreadedExecutor()
+    if node.executor_kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()
+    else:
+        executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         while stop.received is None:
