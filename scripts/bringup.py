@@ -51,12 +51,13 @@ ALGORITHMS = ('traditional', 'optimized', 'foql', 'foql_plus', 'astar')
 
 
 class NodeSpec:
-    """How to start one node of the graph."""
+    """How to start one node of the graph; a viewer's death once the graph is up does not end the mission."""
 
-    def __init__(self, name, package, module):
+    def __init__(self, name, package, module, viewer=False):
         self.name = name
         self.package = package
         self.module = module
+        self.viewer = viewer
 
     @property
     def params_file(self):
@@ -71,7 +72,7 @@ NODE_SPECS = {spec.name: spec for spec in (
     NodeSpec('foql_planner', 'nao_foql_planner', 'nao_foql_planner.foql_planner_node'),
     NodeSpec('fpi_controller', 'nao_fpi_controller', 'nao_fpi_controller.fpi_controller_node'),
     NodeSpec('safety_stop', 'nao_safety', 'nao_safety.safety_stop_node'),
-    NodeSpec('live_view', 'nao_live_view', 'nao_live_view.live_view_node'),
+    NodeSpec('live_view', 'nao_live_view', 'nao_live_view.live_view_node', viewer=True),
 )}
 ROBOT_NODE = {'sim': 'nao_sim', 'nao': 'nao_bridge'}
 GRAPH_NODES = ['fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller', 'safety_stop']
@@ -274,6 +275,8 @@ class Bringup:
             selected = list(selected) + ['live_view']
         self.specs = [NODE_SPECS[name] for name in selected]
         self.processes = []
+        self.lost_viewers = []
+        self.graph_up = False
         self.stop_requested = None
         self.started_wall = time.monotonic()
 
@@ -304,7 +307,19 @@ class Bringup:
                               for key in keys if key in self.env)
 
     def dead_node(self):
-        return next((process for process in self.processes if not process.running()), None)
+        """The first node that died; a viewer that dies after the start is named once and the mission goes on
+        (it only watches: the robot does not need it)."""
+        for process in self.processes:
+            if process.running() or process in self.lost_viewers:
+                continue
+            if process.spec.viewer and self.graph_up:
+                self.lost_viewers.append(process)
+                last = '\n'.join(f'    {line}' for line in list(process.tail)[-10:])
+                print(f'bringup: {process.spec.name} died with exit code {process.popen.poll()}; it only watches, '
+                      f'the mission goes on. Its last log lines:\n{last}', file=sys.stderr, flush=True)
+                continue
+            return process
+        return None
 
     def stop_robot(self, stop_publisher):
         """Stop the controller first, then command zero velocity so the robot stands still."""
@@ -393,6 +408,7 @@ class Bringup:
                       f'not discovered yet (start it there with --role {other} and {self.discovery_text()}; '
                       f'docs/deployment.md says what to check)', flush=True)
             rclpy.spin_once(node, timeout_sec=0.1)
+        self.graph_up = True
         print(f'bringup: graph up after {time.monotonic() - self.started_wall:.1f} s'
               + (f' (the {self.other_role} half included)' if self.args.role else ''),
               flush=True)

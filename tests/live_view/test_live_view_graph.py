@@ -5,6 +5,7 @@ it); the clients speak the Foxglove WebSocket protocol (subprotocol
 foxglove.sdk.v1, scripts/foxglove_client.py). The first client connects
 before the graph is up (it retries), as a user who opens Foxglove first.
 """
+import os
 import signal
 import socket
 import sys
@@ -198,3 +199,19 @@ def test_a_client_killed_mid_stream_leaves_the_others_served(live):
     second.close()
     third.close()
     assert live.bringup.running() and 'Traceback' not in live.node_log('live_view')
+
+
+@pytest.mark.slow
+def test_the_live_view_dying_leaves_the_mission_going(live):
+    """Last in this module: the live view only watches, so its death is named and the robot goes on."""
+    from mission_harness_pids import pid_of_module
+    live.graph.spin_until(lambda: 'graph up' in live.bringup.log_tail(80), 90.0, 'bringup seeing the graph up')
+    pid = pid_of_module(live.run_dir, 'nao_live_view.live_view_node')
+    clock = live.graph.subscribe('/clock', Clock)
+    live.graph.spin_until(lambda: clock, 20.0, '/clock')
+    os.kill(pid, signal.SIGKILL)
+    live.graph.spin_until(lambda: 'live_view died with exit code -9; it only watches' in live.bringup.log_tail(80),
+                          20.0, 'bringup naming the dead live view')
+    count = len(clock)
+    live.graph.spin_until(lambda: len(clock) >= count + 50, 20.0, 'the graph going on')
+    assert live.bringup.running(), live.bringup.log_tail(40)
