@@ -99,6 +99,7 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
     missions run at once, each in its own ROS domain (their results are collected in the same order; at a
     real-time factor of 1 the extra load can change an outcome, so the bench's figures come from jobs = 1)."""
     scenarios = scenarios or shipped_scenarios()
+    bar = progress(total=len(scenarios) * len(factors) * len(algorithms) * seeds, unit='mission')
     free_domains = queue.Queue()
     for offset in range(jobs):
         free_domains.put(60 + (os.getpid() + 7 * offset) % 30)
@@ -114,8 +115,7 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
         return run
 
     with tempfile.TemporaryDirectory(prefix='nao_foql_mission_bench_') as work_dir, \
-            concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool, \
-            progress(total=len(scenarios) * len(factors) * len(algorithms) * seeds, unit='mission') as bar:
+            concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
         for scenario in scenarios:
             expected = load_scenario(scenario).expected
             for factor in factors:
@@ -142,6 +142,7 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
     totals = {**figures(reached, 'reached'), **{f'unreachable_{key}': value for key, value in
                                                  figures(unreachable, 'unreachable').items()}} if everything else {}
     result.update(totals)
+    bar.close()
     for algorithm in algorithms:  # the planning latency of each planner, over every scenario and factor
         latencies = [value for run, _ in everything if run['algorithm'] == algorithm
                      for value in run.get('alert_to_path_ms', [])]
