@@ -35,9 +35,9 @@ from venv_bootstrap import ensure_venv
 
 ensure_venv()
 
+from progress_bars import progress  # noqa: E402  (first: the lines below change often)
 from nao_foql_planner.planning import PLANNERS as ALGORITHMS  # noqa: E402
 from nao_foql_sim.scenario import load_scenario, shipped_scenarios  # noqa: E402
-from progress_bars import progress  # noqa: E402
 
 BRINGUP = Path(__file__).resolve().parent / 'bringup.py'
 FACTORS = (1.0, 0.0)
