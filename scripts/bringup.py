@@ -51,13 +51,15 @@ ALGORITHMS = ('traditional', 'optimized', 'foql', 'foql_plus', 'astar')
 
 
 class NodeSpec:
-    """How to start one node of the graph; a viewer's death once the graph is up does not end the mission."""
+    """How to start one node of the graph. A viewer's death once it has said `ready_line` does not end the
+    mission (it only watches); before that it could not start, and the run ends as for any node."""
 
-    def __init__(self, name, package, module, viewer=False):
+    def __init__(self, name, package, module, viewer=False, ready_line=None):
         self.name = name
         self.package = package
         self.module = module
         self.viewer = viewer
+        self.ready_line = ready_line
 
     @property
     def params_file(self):
@@ -72,7 +74,8 @@ NODE_SPECS = {spec.name: spec for spec in (
     NodeSpec('foql_planner', 'nao_foql_planner', 'nao_foql_planner.foql_planner_node'),
     NodeSpec('fpi_controller', 'nao_fpi_controller', 'nao_fpi_controller.fpi_controller_node'),
     NodeSpec('safety_stop', 'nao_safety', 'nao_safety.safety_stop_node'),
-    NodeSpec('live_view', 'nao_live_view', 'nao_live_view.live_view_node', viewer=True),
+    NodeSpec('live_view', 'nao_live_view', 'nao_live_view.live_view_node', viewer=True,
+             ready_line='Foxglove WebSocket server on'),
 )}
 ROBOT_NODE = {'sim': 'nao_sim', 'nao': 'nao_bridge'}
 GRAPH_NODES = ['fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller', 'safety_stop']
@@ -93,6 +96,7 @@ class NodeProcess:
         self.spec = spec
         self.tail = collections.deque(maxlen=40)
         self.stopped_running = False  # it was running when bringup stopped it (not dead before)
+        self.ready = False            # it has printed spec.ready_line
         self.stop_code = None         # its exit code once stopped
         self._log = open(log_dir / f'{spec.name}.log', 'w')
         self._quiet = quiet
@@ -106,6 +110,8 @@ class NodeProcess:
         for line in self.popen.stdout:
             line = line.rstrip('\n')
             self.tail.append(line)
+            if self.spec.ready_line and self.spec.ready_line in line:
+                self.ready = True
             self._log.write(line + '\n')
             self._log.flush()
             if not self._quiet:
@@ -276,7 +282,6 @@ class Bringup:
         self.specs = [NODE_SPECS[name] for name in selected]
         self.processes = []
         self.lost_viewers = []
-        self.graph_up = False
         self.stop_requested = None
         self.started_wall = time.monotonic()
 
@@ -307,12 +312,14 @@ class Bringup:
                               for key in keys if key in self.env)
 
     def dead_node(self):
-        """The first node that died; a viewer that dies after the start is named once and the mission goes on
+        """The first node that died; a viewer that dies once it was ready is named once and the mission goes on
         (it only watches: the robot does not need it)."""
         for process in self.processes:
             if process.running() or process in self.lost_viewers:
                 continue
-            if process.spec.viewer and self.graph_up:
+            process.popen.wait()
+            process._reader.join(timeout=2.0)   # its last lines, the ready line among them
+            if process.spec.viewer and process.ready:
                 self.lost_viewers.append(process)
                 last = '\n'.join(f'    {line}' for line in list(process.tail)[-10:])
                 print(f'bringup: {process.spec.name} died with exit code {process.popen.poll()}; it only watches, '
@@ -408,7 +415,6 @@ class Bringup:
                       f'not discovered yet (start it there with --role {other} and {self.discovery_text()}; '
                       f'docs/deployment.md says what to check)', flush=True)
             rclpy.spin_once(node, timeout_sec=0.1)
-        self.graph_up = True
         print(f'bringup: graph up after {time.monotonic() - self.started_wall:.1f} s'
               + (f' (the {self.other_role} half included)' if self.args.role else ''),
               flush=True)

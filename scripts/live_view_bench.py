@@ -10,9 +10,12 @@ client can compare with its own clock). Figures:
   client connected;
 - `cpu_one_client_percent`: the same over CLIENT_S with one client (scripts/foxglove_client.py) subscribed
   to every channel (every topic of the graph and /tf) and reading them; `cpu_added_percent` the difference;
-- `client_bytes_per_s`, `client_messages_per_s`: what that client received;
+- `client_bytes_per_s`, `client_messages_per_s`: what that client received (every channel);
 - `scan_latency_ms_p50/p99/max`: from the probe's publication of a scan to the client receiving it (one
-  host, one clock), while the client takes everything; `scan_samples`: how many scans that is.
+  host, one clock), while the client takes everything; `scan_samples`: how many scans that is;
+- `cpu_one_client_scan_only_percent`, `scan_only_latency_ms_*`, `scan_only_samples`: the same with the
+  client subscribed to /bench/scan alone (then the graph's topics are not read at all);
+- `load_average_1min`: the machine's load at the end (the 2 cores may be shared).
 
     python scripts/live_view_bench.py [--json PATH]
 """
@@ -131,6 +134,11 @@ def bench_live_view() -> dict:
 
             cpu_percent(pid, 3.0, client, lambda m: None)        # the relay's subscriptions settle
             figures['cpu_one_client_percent'] = cpu_percent(pid, CLIENT_S, client, tick)
+            everything, latencies = latencies, []
+            client.unsubscribe_all()
+            client.subscribe('/bench/scan')
+            cpu_percent(pid, 1.0, client, lambda m: None)
+            figures['cpu_one_client_scan_only_percent'] = cpu_percent(pid, CLIENT_S, client, tick)
             client.close()
         finally:
             for process in (scans, bringup):
@@ -141,8 +149,11 @@ def bench_live_view() -> dict:
                     process.kill()
     figures['cpu_added_percent'] = figures['cpu_one_client_percent'] - figures['cpu_no_client_percent']
     figures.update(client_bytes_per_s=totals['bytes'] / CLIENT_S, client_messages_per_s=totals['messages'] / CLIENT_S,
-                   scan_latency_ms_p50=percentile(latencies, 50), scan_latency_ms_p99=percentile(latencies, 99),
-                   scan_latency_ms_max=max(latencies), scan_samples=len(latencies))
+                   scan_latency_ms_p50=percentile(everything, 50), scan_latency_ms_p99=percentile(everything, 99),
+                   scan_latency_ms_max=max(everything), scan_samples=len(everything),
+                   scan_only_latency_ms_p50=percentile(latencies, 50),
+                   scan_only_latency_ms_p99=percentile(latencies, 99), scan_only_latency_ms_max=max(latencies),
+                   scan_only_samples=len(latencies), load_average_1min=os.getloadavg()[0])
     return figures
 
 

@@ -194,8 +194,13 @@ def test_a_client_killed_mid_stream_leaves_the_others_served(live):
     assert len(second.messages('/scan', 10, timeout=20.0)) == 10
     third = FoxgloveClient(live.url, timeout=20.0)
     third.wait_for_channels(GRAPH_TOPICS, timeout=30.0)
-    third.subscribe('/odom')
+    third.subscribe('/odom', '/robot_description', '/foql/path')
     third.messages('/odom', 5, timeout=20.0)
+    # Latched topics that the module's first client reads already: the newcomer gets their last message too.
+    assert deserialize_message(third.messages('/robot_description', 1, timeout=20.0)[0].payload,
+                               String).data == urdf_path().read_text()
+    assert deserialize_message(third.messages('/foql/path', 1, timeout=20.0)[0].payload, PathMsg).header.frame_id \
+        == 'map'
     second.close()
     third.close()
     assert live.bringup.running() and 'Traceback' not in live.node_log('live_view')
@@ -205,7 +210,8 @@ def test_a_client_killed_mid_stream_leaves_the_others_served(live):
 def test_the_live_view_dying_leaves_the_mission_going(live):
     """Last in this module: the live view only watches, so its death is named and the robot goes on."""
     from mission_harness_pids import pid_of_module
-    live.graph.spin_until(lambda: 'graph up' in live.bringup.log_tail(80), 90.0, 'bringup seeing the graph up')
+    live.graph.spin_until(lambda: 'Foxglove WebSocket server on' in live.node_log('live_view'), 90.0,
+                          'the live view serving')
     pid = pid_of_module(live.run_dir, 'nao_live_view.live_view_node')
     clock = live.graph.subscribe('/clock', Clock)
     live.graph.spin_until(lambda: clock, 20.0, '/clock')

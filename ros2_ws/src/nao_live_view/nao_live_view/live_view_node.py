@@ -25,6 +25,7 @@ has no authentication, so another address is warned about.
 import importlib
 import signal
 import sys
+import threading
 import time
 
 import rclpy
@@ -98,7 +99,25 @@ class Relay:
     def __init__(self, topic, type_name, channel):
         self.topic, self.type_name, self.channel = topic, type_name, channel
         self.subscription = None
+        self.latched = False      # every publisher transient local: a new client needs the last message replayed
         self.messages = 0
+
+
+class SubscribeListener:
+    """The server's callbacks (its own threads): remember which channels a client newly subscribed to."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._subscribed = set()
+
+    def on_subscribe(self, client, channel):
+        with self._lock:
+            self._subscribed.add(channel.id)
+
+    def take(self):
+        with self._lock:
+            taken, self._subscribed = self._subscribed, set()
+        return taken
 
 
 class LiveViewNode(Node):
@@ -111,8 +130,10 @@ class LiveViewNode(Node):
         self.tree = FrameTree()
         self._frame_subscriptions = []
         self._unknown_types = set()
+        self.listener = SubscribeListener()
         self.server = foxglove.start_server(name='nao-foql live_view', host=self.host, port=values['port'],
-                                            message_backlog_size=values['message_backlog_size'])
+                                            message_backlog_size=values['message_backlog_size'],
+                                            server_listener=self.listener)
         self.port = self.server.port
         self.get_logger().info(f'Foxglove WebSocket server on ws://{self.host}:{self.port} (subprotocol '
                                f'foxglove.sdk.v1); open it in Foxglove with "Open connection" > Foxglove WebSocket')
@@ -169,14 +190,21 @@ class LiveViewNode(Node):
         relay.channel.close()
 
     def sync_subscriptions(self):
-        """Read a topic from the graph exactly while some client subscribes to its channel."""
+        """Read a topic from the graph exactly while some client subscribes to its channel. A latched topic is
+        subscribed afresh when another client joins, so that its publishers replay the last message (the clients
+        already there get it twice)."""
+        joined = self.listener.take()
         for relay in self.relays.values():
+            again = relay.subscription is not None and relay.latched and relay.channel.id() in joined
+            if again:
+                self.destroy_subscription(relay.subscription)
+                relay.subscription = None
             wanted = relay.channel.has_sinks()
             if wanted and relay.subscription is None:
                 infos = self.get_publishers_info_by_topic(relay.topic)
                 if not infos:
                     continue
-                relay.subscription = self._raw_subscription(relay, infos)
+                relay.subscription = self._raw_subscription(relay, infos, again)
                 if relay.subscription is None:
                     continue
             elif not wanted and relay.subscription is not None:
@@ -195,7 +223,7 @@ class LiveViewNode(Node):
                 self.destroy_subscription(subscription)
             self._frame_subscriptions = []
 
-    def _raw_subscription(self, relay, infos):
+    def _raw_subscription(self, relay, infos, again=False):
         """A raw subscription (the CDR bytes as received, never deserialized) that logs to the channel."""
         try:
             kind = message_class(relay.type_name)
@@ -205,12 +233,15 @@ class LiveViewNode(Node):
                 self.get_logger().warn(f'{relay.topic}: cannot import {relay.type_name} ({error}): not relayed')
             return None
         channel, clock = relay.channel, self.get_clock()
+        qos = subscription_qos(infos)
+        relay.latched = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
 
         def forward(data):
             channel.log(data, log_time=clock.now().nanoseconds or time.time_ns())
             relay.messages += 1
-        self.get_logger().info(f'a client subscribed to {relay.topic}: reading it from the graph')
-        return self.create_subscription(kind, relay.topic, forward, subscription_qos(infos), raw=True)
+        if not again:
+            self.get_logger().info(f'a client subscribed to {relay.topic}: reading it from the graph')
+        return self.create_subscription(kind, relay.topic, forward, qos, raw=True)
 
     def on_robot_description(self, msg):
         try:
