@@ -13,13 +13,13 @@ import time
 from pathlib import Path
 
 import pytest
+from geometry_msgs.msg import Twist
 from nav_msgs.msg import Path as PathMsg
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import String
-from geometry_msgs.msg import Twist
 
 from foxglove_client import FoxgloveClient
 from nao_foql_sim.robot_model import urdf_path
