@@ -175,13 +175,11 @@ class ProgressBar:
     """Seeds done, as a tqdm bar on stderr shown only on a terminal (progress_bars.progress)."""
 
     def __init__(self, total: int):
-        self.total, self.bar = total, progress(total=total, unit='seed')
+        self.bar = progress(total=total, unit='seed')
 
     def advance(self, label: str, count: int = 1):
         self.bar.set_description_str(label, refresh=False)
         self.bar.update(count)
-        if self.bar.n >= self.total:
-            self.bar.close()
 
 
 def seeds_progress(bar: ProgressBar, label: str):

@@ -35,7 +35,7 @@ from venv_bootstrap import ensure_venv
 
 ensure_venv()
 
-from progress_bars import progress  # noqa: E402  (first: the lines below change often)
+from progress_bars import progress  # noqa: E402
 from nao_foql_planner.planning import PLANNERS as ALGORITHMS  # noqa: E402
 from nao_foql_sim.scenario import load_scenario, shipped_scenarios  # noqa: E402
 
@@ -142,7 +142,6 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
     totals = {**figures(reached, 'reached'), **{f'unreachable_{key}': value for key, value in
                                                  figures(unreachable, 'unreachable').items()}} if everything else {}
     result.update(totals)
-    bar.close()
     for algorithm in algorithms:  # the planning latency of each planner, over every scenario and factor
         latencies = [value for run, _ in everything if run['algorithm'] == algorithm
                      for value in run.get('alert_to_path_ms', [])]

@@ -8,12 +8,22 @@ import sys
 from tqdm import tqdm
 
 
+class _Bar(tqdm):
+    """A bar that closes itself (its last line ended) when it reaches its total."""
+
+    def update(self, n=1):
+        shown = super().update(n)
+        if self.total is not None and self.n >= self.total:
+            self.close()
+        return shown
+
+
 def progress(iterable=None, **options):
     """tqdm(iterable, ...) on stderr, shown only on a terminal; same arguments as tqdm."""
     options.setdefault('disable', None)
     options.setdefault('file', sys.stderr)
     options.setdefault('dynamic_ncols', True)
-    return tqdm(iterable, **options)
+    return _Bar(iterable, **options)
 
 
 def say(line):
