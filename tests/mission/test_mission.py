@@ -58,8 +58,7 @@ def test_paper_scenario_reaches_the_goal_with_each_learner(ros_graph, tmp_path, 
     assert summary['slam_rmse_m'] < 0.06
     assert (tmp_path / 'report.png').stat().st_size > 10_000
     if algorithm == 'foql':
-        assert_recording_holds(record, ['/scan', '/odom', '/foql/path', '/cmd_vel', '/robot_description', '/tf',
-                                        '/tf_static'])
+        assert_recording_holds(record, ['/scan', '/odom', '/foql/path', '/cmd_vel'])
 
 
 def assert_recording_holds(path, topics):
@@ -67,6 +66,7 @@ def assert_recording_holds(path, topics):
     from rosbags.highlevel import AnyReader
     with AnyReader([path]) as reader:
         counts = {connection.topic: connection.msgcount for connection in reader.connections}
+        assert counts.get('/tf', 0) > 0 and counts.get('/tf_static') == 1 and counts.get('/robot_description') == 1
         for topic in topics:
             assert counts.get(topic, 0) > 0, f'{topic} missing from the recording: {counts}'
         paths = [c for c in reader.connections if c.topic == '/foql/path']
