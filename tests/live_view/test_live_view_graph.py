@@ -37,9 +37,11 @@ GRAPH_TOPICS = {
     '/foql/stats', '/cmd_vel_nav', '/fpi/error', '/cmd_vel', '/safety_stop/state', '/goal_pose'}
 """README's node graph: every topic a node publishes (and bringup's /goal_pose)."""
 BACKLOG = 64
-STALL_S = 12.0
+STALL_S = 8.0
+BLOB_BYTES = 200_000
 """The kernel buffers about 4 MB of a stalled connection (tcp_wmem) before the server's per-client backlog
-(BACKLOG messages here) fills; all channels carry about 0.5 MB/s, so the stall must last longer than 8 s."""
+(BACKLOG messages here) fills; the graph's channels carry about 0.5 MB/s, and the probe adds 2 MB/s
+(/bench/blob, BLOB_BYTES at 10 Hz) so that the stall overflows them within STALL_S however slow the graph."""
 
 
 def free_port():
@@ -129,22 +131,31 @@ def test_every_graph_topic_is_a_channel_and_scan_and_path_arrive_as_the_nodes_pu
 @pytest.mark.slow
 def test_a_client_that_stops_reading_does_not_delay_cmd_vel(live):
     """A client subscribed to everything stops reading for STALL_S: /cmd_vel keeps its rate and a second client
-    its scans; the stalled client, once it reads again, gets the newest data (the oldest was dropped)."""
+    its scans; the stalled client, once it reads again, gets the newest data (the oldest was dropped).
+
+    Rates and gaps are per second of sim time (the /clock the probe last saw): a machine slowed by other
+    load slows the simulator and the controller alike, which is no delay of /cmd_vel."""
     graph = live.graph
+    sim = [0.0]
     commands = []
-    graph.node.create_subscription(Twist, '/cmd_vel', lambda msg: commands.append(time.monotonic()), 10)
+    graph.node.create_subscription(Clock, '/clock', lambda msg: sim.__setitem__(0, msg.clock.sec
+                                                                              + msg.clock.nanosec * 1e-9), 10)
+    graph.node.create_subscription(Twist, '/cmd_vel', lambda msg: commands.append(sim[0]), 10)
+    blob_publisher = graph.node.create_publisher(String, '/bench/blob', 10)
+    blob = String(data='x' * BLOB_BYTES)
+    graph.node.create_timer(0.1, lambda: blob_publisher.publish(blob))
     reader = FoxgloveClient(live.url, timeout=20.0)
     staller = FoxgloveClient(live.url, timeout=20.0, receive_buffer=4096)
     for client in (reader, staller):
-        client.wait_for_channels(GRAPH_TOPICS, timeout=30.0)
+        client.wait_for_channels(GRAPH_TOPICS | {'/bench/blob'}, timeout=30.0)
     reader.subscribe('/scan', '/clock')
-    staller.subscribe(*GRAPH_TOPICS)
+    staller.subscribe(*GRAPH_TOPICS, '/bench/blob')
     graph.spin_until(lambda: len(commands) >= 5, 20.0, '/cmd_vel flowing')
 
     def window(seconds, read_staller):
-        """(/cmd_vel rate, its largest gap, the reader's /scan rate) over seconds of wall time."""
-        start, first, scans = time.monotonic(), len(commands), 0
-        while time.monotonic() - start < seconds:
+        """(/cmd_vel rate, its largest gap, the reader's /scan rate), per sim second, over seconds of wall time."""
+        start_wall, start_sim, first, scans = time.monotonic(), sim[0], len(commands), 0
+        while time.monotonic() - start_wall < seconds:
             graph.executor.spin_once(timeout_sec=0.01)
             while (message := reader.poll(0.0)) is not None:
                 scans += message.topic == '/scan'
@@ -152,9 +163,10 @@ def test_a_client_that_stops_reading_does_not_delay_cmd_vel(live):
                     reader.pending = reader.pending[-1:] + [message]
             while read_staller and staller.poll(0.0) is not None:
                 staller.pending.clear()
+        span = max(sim[0] - start_sim, 1e-9)
         stamps = commands[first:]
         gaps = [b - a for a, b in zip(stamps, stamps[1:])]
-        return len(stamps) / seconds, max(gaps, default=seconds), scans / seconds
+        return len(stamps) / span, max(gaps, default=span), scans / span
 
     window(3.0, read_staller=True)                               # the relay's subscriptions settle
     base_rate, base_gap, base_scans = window(4.0, read_staller=True)
@@ -162,7 +174,7 @@ def test_a_client_that_stops_reading_does_not_delay_cmd_vel(live):
     stall_rate, stall_gap, stall_scans = window(STALL_S, read_staller=False)
     print(f'/cmd_vel {base_rate:.1f} Hz (largest gap {base_gap * 1e3:.0f} ms) with both clients reading, '
           f'{stall_rate:.1f} Hz ({stall_gap * 1e3:.0f} ms) while one stopped; the other\'s /scan '
-          f'{base_scans:.1f} -> {stall_scans:.1f} Hz')
+          f'{base_scans:.1f} -> {stall_scans:.1f} Hz (sim time)')
     assert stall_rate >= 0.8 * base_rate and stall_gap < max(0.5, 2.0 * base_gap)
     assert stall_scans >= 0.7 * base_scans
 
