@@ -120,11 +120,13 @@ def test_every_graph_topic_is_a_channel_and_scan_and_path_arrive_as_the_nodes_pu
     description = client.messages('/robot_description', 1, timeout=20.0)[0]
     assert deserialize_message(description.payload, String).data == urdf_path().read_text()
 
-    seen = {}
-    for message in client.messages('/tf', 20, timeout=20.0):
-        for parent, child, translation, rotation in frame_transforms(message.payload):
+    # The frames come as their sources do: map -> odom once the relay's reader of /slam/map_to_odom matched.
+    seen, chain = {}, {('map', 'odom'), ('odom', 'base_link'), ('base_link', 'laser')}
+    deadline = time.monotonic() + 30.0
+    while not chain <= set(seen):
+        assert time.monotonic() < deadline, f'frames after 30 s: {seen}'
+        for parent, child, translation, rotation in frame_transforms(client.messages('/tf', 1)[0].payload):
             seen[(parent, child)] = translation
-    assert {('map', 'odom'), ('odom', 'base_link'), ('base_link', 'laser')} <= set(seen), seen
     assert seen[('base_link', 'laser')] == pytest.approx((0.0, 0.0, 0.57959))
 
 
