@@ -177,8 +177,11 @@ def test_a_client_that_stops_reading_does_not_delay_cmd_vel(live):
     print(f'/cmd_vel {base_rate:.1f} Hz (largest gap {base_gap * 1e3:.0f} ms) with both clients reading, '
           f'{stall_rate:.1f} Hz ({stall_gap * 1e3:.0f} ms) while one stopped; the other\'s /scan '
           f'{base_scans:.1f} -> {stall_scans:.1f} Hz (sim time)')
-    assert stall_rate >= 0.8 * base_rate and stall_gap < max(0.5, 2.0 * base_gap)
-    assert stall_scans >= 0.7 * base_scans
+    # A /cmd_vel held up by the stalled client would stop for seconds; mission events (a plan) leave gaps
+    # of a few hundred ms of sim time in either window.
+    assert stall_rate >= 0.8 * base_rate, (stall_rate, base_rate)
+    assert stall_gap < max(1.0, 2.0 * base_gap), (stall_gap, base_gap)
+    assert stall_scans >= 0.7 * base_scans, (stall_scans, base_scans)
 
     # Reading again it catches up with the newest data: what could not be sent was dropped on the way (the
     # oldest first), so its /clock jumps forward; the reading client shows where "now" is.
