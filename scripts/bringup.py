@@ -43,6 +43,7 @@ from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
 from mission_monitor import EXIT_COLLISION, EXIT_FAILED, EXIT_REACHED, EXIT_TIMEOUT, MissionMonitor  # noqa: E402
 from process_guard import die_with_parent  # noqa: E402
+from nao_live_view.exposure import is_loopback, no_authentication_warning  # noqa: E402
 from nao_foql_sim.scenario import ScenarioError, load_scenario  # noqa: E402
 
 SRC = REPO_ROOT / 'ros2_ws' / 'src'
@@ -51,12 +52,15 @@ ALGORITHMS = ('traditional', 'optimized', 'foql', 'foql_plus', 'astar')
 
 
 class NodeSpec:
-    """How to start one node of the graph."""
+    """How to start one node of the graph. A viewer's death once it has said `ready_line` does not end the
+    mission (it only watches); before that it could not start, and the run ends as for any node."""
 
-    def __init__(self, name, package, module):
+    def __init__(self, name, package, module, viewer=False, ready_line=None):
         self.name = name
         self.package = package
         self.module = module
+        self.viewer = viewer
+        self.ready_line = ready_line
 
     @property
     def params_file(self):
@@ -71,6 +75,8 @@ NODE_SPECS = {spec.name: spec for spec in (
     NodeSpec('foql_planner', 'nao_foql_planner', 'nao_foql_planner.foql_planner_node'),
     NodeSpec('fpi_controller', 'nao_fpi_controller', 'nao_fpi_controller.fpi_controller_node'),
     NodeSpec('safety_stop', 'nao_safety', 'nao_safety.safety_stop_node'),
+    NodeSpec('live_view', 'nao_live_view', 'nao_live_view.live_view_node', viewer=True,
+             ready_line='Foxglove WebSocket server on'),
 )}
 ROBOT_NODE = {'sim': 'nao_sim', 'nao': 'nao_bridge'}
 GRAPH_NODES = ['fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller', 'safety_stop']
@@ -92,6 +98,7 @@ class NodeProcess:
         self.spec = spec
         self.tail = collections.deque(maxlen=40)
         self.stopped_running = False  # it was running when bringup stopped it (not dead before)
+        self.ready = False            # it has printed spec.ready_line
         self.stop_code = None         # its exit code once stopped
         self._log = open(log_dir / f'{spec.name}.log', 'w')
         self._quiet = quiet
@@ -105,6 +112,8 @@ class NodeProcess:
         for line in self.popen.stdout:
             line = line.rstrip('\n')
             self.tail.append(line)
+            if self.spec.ready_line and self.spec.ready_line in line:
+                self.ready = True
             self._log.write(line + '\n')
             self._log.flush()
             if not self._quiet:
@@ -182,7 +191,17 @@ def parse_args(argv=None):
                         help='override one ROS parameter of one node (repeatable)')
     parser.add_argument('--real-time-factor', type=float, help='simulator speed (0 = as fast as possible)')
     parser.add_argument('--quiet', action='store_true', help='do not echo node logs (they are in the run dir)')
+    parser.add_argument('--foxglove', action='store_true',
+                        help='also start live_view: every topic over the Foxglove WebSocket protocol (README '
+                             '"Watch it live")')
+    parser.add_argument('--foxglove-port', type=int, default=8765, help='its port (default 8765)')
+    parser.add_argument('--foxglove-host', default='127.0.0.1',
+                        help='the address it binds to (default 127.0.0.1; the protocol has no authentication)')
     args = parser.parse_args(argv)
+    if not 0 <= args.foxglove_port <= 65535:
+        parser.error(f'--foxglove-port {args.foxglove_port}: expected 0-65535')
+    if (args.foxglove_port != 8765 or args.foxglove_host != '127.0.0.1') and not args.foxglove:
+        parser.error('--foxglove-port and --foxglove-host go with --foxglove')
     if args.robot == 'nao' and not args.nao_ip:
         parser.error('--robot nao needs --nao-ip')
     if args.role and args.nodes:
@@ -219,6 +238,7 @@ def node_overrides(args, scenario):
         overrides['nao_sim'].append(f'real_time_factor:={args.real_time_factor}')
     if args.algorithm:
         overrides['foql_planner'].append(f'algorithm:={args.algorithm}')
+    overrides['live_view'] += [f'port:={args.foxglove_port}', f'host:={args.foxglove_host}']
     if args.nao_ip:
         overrides['nao_bridge'].append(f'nao_ip:={args.nao_ip}')
     if args.nao_port:
@@ -259,8 +279,11 @@ class Bringup:
         robot_half = [ROBOT_NODE[args.robot], 'safety_stop']
         halves = {'robot': (robot_half, WORKSTATION_NODES), 'workstation': (WORKSTATION_NODES, robot_half)}
         selected, self.peers = halves[args.role] if args.role else (args.nodes or robot_half[:1] + GRAPH_NODES, [])
+        if args.foxglove and 'live_view' not in selected:
+            selected = list(selected) + ['live_view']
         self.specs = [NODE_SPECS[name] for name in selected]
         self.processes = []
+        self.lost_viewers = []
         self.stop_requested = None
         self.started_wall = time.monotonic()
 
@@ -278,6 +301,12 @@ class Bringup:
                                               self.args.quiet, self.run_dir))
         print(f'bringup: started {", ".join(spec.name for spec in self.specs)} ({self.discovery_text()}); '
               f'to watch from another terminal: export {self.discovery_text(" ")}', flush=True)
+        if self.args.foxglove:
+            print(f'bringup: live view on ws://{self.args.foxglove_host}:{self.args.foxglove_port} (Foxglove: Open '
+                  f'connection > Foxglove WebSocket; layout docs/foxglove/nao_foql_layout.json)', flush=True)
+            if not is_loopback(self.args.foxglove_host):
+                print(f'bringup: warning: {no_authentication_warning(self.args.foxglove_host, self.args.foxglove_port)}',
+                      file=sys.stderr, flush=True)
 
     def discovery_text(self, separator=', '):
         keys = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_STATIC_PEERS')
@@ -285,7 +314,21 @@ class Bringup:
                               for key in keys if key in self.env)
 
     def dead_node(self):
-        return next((process for process in self.processes if not process.running()), None)
+        """The first node that died; a viewer that dies once it was ready is named once and the mission goes on
+        (it only watches: the robot does not need it)."""
+        for process in self.processes:
+            if process.running() or process in self.lost_viewers:
+                continue
+            process.popen.wait()
+            process._reader.join(timeout=2.0)   # its last lines, the ready line among them
+            if process.spec.viewer and process.ready:
+                self.lost_viewers.append(process)
+                last = '\n'.join(f'    {line}' for line in list(process.tail)[-10:])
+                print(f'bringup: {process.spec.name} died with exit code {process.popen.poll()}; it only watches, '
+                      f'the mission goes on. Its last log lines:\n{last}', file=sys.stderr, flush=True)
+                continue
+            return process
+        return None
 
     def stop_robot(self, stop_publisher):
         """Stop the controller first, then command zero velocity so the robot stands still."""

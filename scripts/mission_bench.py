@@ -49,6 +49,7 @@ from venv_bootstrap import ensure_venv
 
 ensure_venv()
 
+from progress_bars import progress  # noqa: E402
 from nao_foql_planner.planning import PLANNERS as ALGORITHMS  # noqa: E402
 from nao_foql_sim.scenario import load_scenario, shipped_scenarios  # noqa: E402
 from safe_path_limit import time_limit_s  # noqa: E402
@@ -139,6 +140,7 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
     missions run at once, each in its own ROS domain (their results are collected in the same order; at a
     real-time factor of 1 the extra load can change an outcome, so the bench's figures come from jobs = 1)."""
     scenarios = scenarios or shipped_scenarios()
+    bar = progress(total=len(scenarios) * len(factors) * len(algorithms) * seeds, unit='mission')
     free_domains = queue.Queue()
     for offset in range(jobs):
         free_domains.put(60 + (os.getpid() + 7 * offset) % 30)
@@ -163,6 +165,7 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
                            for algorithm in algorithms for seed in range(seeds)]
                 for future in futures:
                     run = future.result()
+                    bar.update()
                     runs.append(run)
                     if log is not None:
                         log.write(json.dumps(run) + '\n')

@@ -70,6 +70,7 @@ def assert_recording_holds(path, topics):
     from rosbags.highlevel import AnyReader
     with AnyReader([path]) as reader:
         counts = {connection.topic: connection.msgcount for connection in reader.connections}
+        assert counts.get('/tf', 0) > 0 and counts.get('/tf_static') == 1 and counts.get('/robot_description') == 1
         for topic in topics:
             assert counts.get(topic, 0) > 0, f'{topic} missing from the recording: {counts}'
         paths = [c for c in reader.connections if c.topic == '/foql/path']
