@@ -140,7 +140,7 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
     missions run at once, each in its own ROS domain (their results are collected in the same order; at a
     real-time factor of 1 the extra load can change an outcome, so the bench's figures come from jobs = 1)."""
     scenarios = scenarios or shipped_scenarios()
-    bar = progress(total=len(scenarios) * len(factors) * len(algorithms) * seeds, unit='mission')
+    bar = progress(total=len(scenarios) * len(factors) * len(variants) * len(algorithms) * seeds, unit='mission')
     free_domains = queue.Queue()
     for offset in range(jobs):
         free_domains.put(60 + (os.getpid() + 7 * offset) % 30)
