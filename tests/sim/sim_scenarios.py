@@ -1,4 +1,5 @@
 """Scenarios built in code for the simulator tests (the shipped files are tested with scenario.py)."""
+from nao_foql_sim.motion import Motion
 from nao_foql_sim.scenario import Obstacle, Pole, Pose2D, Scenario
 
 
@@ -17,3 +18,16 @@ def box(x, y, size=(0.1, 0.2, 1.0), yaw=0.0, landmark=False):
 
 def pole(x, y, radius=0.04, height=1.0):
     return Pole(x=x, y=y, radius=radius, height=height)
+
+
+def walker(waypoints, speed=0.3, mode='pingpong', start_delay=0.0, radius=0.25, height=1.7):
+    """A moving cylinder (a person) starting at waypoints[0]."""
+    waypoints = tuple(tuple(map(float, point)) for point in waypoints)
+    return Obstacle(shape='cylinder', x=waypoints[0][0], y=waypoints[0][1], height=height, landmark=False,
+                    radius=radius, motion=Motion(waypoints, speed, mode, start_delay))
+
+
+def moving_box(waypoints, size=(0.3, 0.5, 1.0), yaw=0.0, speed=0.3, mode='loop', start_delay=0.0):
+    waypoints = tuple(tuple(map(float, point)) for point in waypoints)
+    return Obstacle(shape='box', x=waypoints[0][0], y=waypoints[0][1], height=size[2], landmark=False,
+                    size=tuple(size), yaw=yaw, motion=Motion(waypoints, speed, mode, start_delay))

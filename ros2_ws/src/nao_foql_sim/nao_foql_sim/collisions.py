@@ -4,14 +4,45 @@ The robot is moved kinematically and never pushed back, so contact is found by
 a closest-point query (pybullet getClosestPoints) rather than by physics. A
 collision is counted when the robot comes within contact_margin of an obstacle
 it was not already touching, so a long scrape counts once.
+
+Each collision has one of two kinds, decided once, at the step the contact
+starts (`collision_kind`):
+- ROBOT_MOVING: the robot moved into something. Every contact with a static
+  obstacle or pole, and every contact with a moving obstacle while the robot
+  walks. Only these count against the navigation (SimStatus.collisions).
+- HIT_STANDING: something moved into a robot that stands still: the robot's
+  true body velocity over the step that ends at the contact is at most
+  STANDING_SPEED_M_S (planar speed) and STANDING_TURN_RAD_S (turn rate), and
+  the obstacle it touches is moving at that time (SimStatus.collisions_hit_standing).
+A robot standing still cannot start a contact by itself, so a moving obstacle
+touching it is the obstacle's doing whatever its direction; the thresholds
+leave room for a robot creeping at a few mm/s, not for a walking one
+(NAO walks at up to 0.16 m/s).
 """
-from math import inf, isfinite
+from math import hypot, inf, isfinite
 
 import pybullet
 
+ROBOT_MOVING = 'robot_moving'
+HIT_STANDING = 'hit_standing'
+STANDING_SPEED_M_S = 0.02
+STANDING_TURN_RAD_S = 0.1
+
+
+def collision_kind(robot_velocity, obstacle_velocity=None) -> str:
+    """Kind of a contact that starts now.
+
+    robot_velocity: the robot's true body velocity (vx, vy, wz) over the step that ends at the contact;
+    obstacle_velocity: the touched obstacle's (vx, vy) now, None for a static obstacle or pole.
+    """
+    vx, vy, wz = robot_velocity
+    standing = hypot(vx, vy) <= STANDING_SPEED_M_S and abs(wz) <= STANDING_TURN_RAD_S
+    obstacle_moving = obstacle_velocity is not None and hypot(*obstacle_velocity) > 0.0
+    return HIT_STANDING if standing and obstacle_moving else ROBOT_MOVING
+
 
 class CollisionMonitor:
-    """Counts contact events between one robot body and a set of obstacle bodies."""
+    """Counts contact events between one robot body and a set of obstacle bodies, by kind."""
 
     def __init__(self, client: int, robot_id: int, obstacle_ids, contact_margin: float = 0.005,
                  clearance_range: float = 1.0):
@@ -25,16 +56,17 @@ class CollisionMonitor:
         self._obstacle_ids = tuple(obstacle_ids)
         self.contact_margin = contact_margin
         self.clearance_range = clearance_range
-        self.count = 0
-        self.min_clearance = inf
-        self.touching: frozenset = frozenset()
+        self.reset()
 
-    def update(self) -> int:
+    def update(self, robot_velocity=(0.0, 0.0, 0.0), obstacle_velocities=None) -> int:
         """Check the current configuration; return the number of contacts that started now.
 
+        robot_velocity: the robot's true body velocity (vx, vy, wz) over the step that led here;
+        obstacle_velocities: {body id: (vx, vy)} of the moving obstacles now (absent: static).
         min_clearance tracks the smallest robot-to-obstacle surface distance seen
         (negative: penetration); it stays inf while nothing came within clearance_range.
         """
+        obstacle_velocities = obstacle_velocities or {}
         touching = set()
         for obstacle_id in self._obstacle_ids:
             points = pybullet.getClosestPoints(self._robot_id, obstacle_id, self.clearance_range,
@@ -45,12 +77,26 @@ class CollisionMonitor:
             self.min_clearance = min(self.min_clearance, distance)
             if distance <= self.contact_margin:
                 touching.add(obstacle_id)
-        started = len(touching - self.touching)
-        self.count += started
+        started = touching - self.touching
+        for obstacle_id in started:
+            kind = collision_kind(robot_velocity, obstacle_velocities.get(obstacle_id))
+            self.counts[kind] += 1
+            self.events.append((obstacle_id, kind))
         self.touching = frozenset(touching)
-        return started
+        return len(started)
+
+    @property
+    def count(self) -> int:
+        """Contacts the robot moved into (ROBOT_MOVING): the ones that count against the navigation."""
+        return self.counts[ROBOT_MOVING]
+
+    @property
+    def hit_standing_count(self) -> int:
+        """Contacts of a moving obstacle with the robot standing still (HIT_STANDING)."""
+        return self.counts[HIT_STANDING]
 
     def reset(self) -> None:
-        self.count = 0
+        self.counts = {ROBOT_MOVING: 0, HIT_STANDING: 0}
+        self.events: list = []      # (body id, kind) of every contact that started, in order
         self.min_clearance = inf
         self.touching = frozenset()

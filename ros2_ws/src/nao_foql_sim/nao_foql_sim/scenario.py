@@ -14,23 +14,40 @@ instead of producing a silently different room:
     obstacles:
       - {shape: cylinder, x: 0.6, y: 0.0, radius: 0.05, height: 0.6, landmark: true}
       - {shape: box, x: 1.2, y: -0.3, size: [0.1, 0.2, 0.6], yaw: 0.0, landmark: true}
+      - {shape: cylinder, radius: 0.25, height: 1.7,   # a moving obstacle: no x, y (it starts at waypoint 0)
+         motion: {waypoints: [[1.2, -1.5], [1.2, 1.5]], speed: 0.3, mode: pingpong, start_delay: 4.0}}
     landmarks:                                  # optional, default none
       - {x: 1.6, y: 1.0, radius: 0.04, height: 1.0}   # height optional
     motion_noise_q: 0.02                        # optional, default 0.02
     expected: reached                           # optional: reached (default) | unreachable, the honest end
                                                 # a mission on this room must come to (tests and the bench)
 
+A moving obstacle (`motion`, see motion.py) walks at `speed` m/s (> 0, at
+most 1.5) along two or more `waypoints` in `mode` loop or pingpong, standing
+at waypoint 0 until `start_delay` s of sim time (default 0). It has no x, y of
+its own (waypoint 0 is where it stands), keeps its yaw (it translates), and is
+never a landmark (`landmark` may be left out; true is refused). Every
+waypoint must keep the obstacle clear of the robot's footprint at the start
+and at the goal (the route between waypoints may cross them).
+
 The geometry helpers (`surface_points`, `clearance`, `ray_ranges`) are plain
 2-D numpy so that tests and experiment scripts can reason about a scenario
-without a physics engine; all shapes are treated as vertical prisms.
+without a physics engine; all shapes are treated as vertical prisms. Each
+takes a sim time `t` (seconds of /clock) for the moving obstacles; the default
+t = 0.0 is the room as the simulator builds it (moving obstacles at waypoint
+0), so callers that pass no time are unchanged on static rooms and see a
+snapshot on moving ones. `clearance` also takes one time per point (an array
+of shape (N,)): the clearance of a true path sampled at times t_i against the
+obstacles where they were at t_i.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from nao_foql_sim.motion import MAX_SPEED_M_S, MODES as MOTION_MODES, Motion
 from nao_foql_sim.share import share_dir
 
 ROBOT_FOOTPRINT_RADIUS_M = 0.15
@@ -59,7 +76,10 @@ class Pose2D:
 
 @dataclass(frozen=True)
 class Obstacle:
-    """A static obstacle: a vertical cylinder (radius, height) or a box (size = (sx, sy, sz), height = sz, yaw about z)."""
+    """An obstacle: a vertical cylinder (radius, height) or a box (size = (sx, sy, sz), height = sz, yaw about z).
+
+    With `motion` it moves (never a landmark); (x, y) is then its waypoint 0, where it stands at t = 0.
+    """
     shape: str
     x: float
     y: float
@@ -68,6 +88,17 @@ class Obstacle:
     radius: float | None = None
     size: tuple[float, float, float] | None = None
     yaw: float = 0.0
+    motion: Motion | None = None
+
+    @property
+    def moving(self) -> bool:
+        return self.motion is not None
+
+    def position(self, t=0.0) -> np.ndarray:
+        """Centre (x, y) at sim time(s) t: shape (2,) for a scalar, t.shape + (2,) for an array."""
+        if self.motion is None:
+            return np.broadcast_to(np.array([self.x, self.y]), np.shape(t) + (2,))
+        return self.motion.position(t)
 
 
 @dataclass(frozen=True)
@@ -90,35 +121,34 @@ class Scenario:
     source: Path | None = None
     expected: str = 'reached'
 
-    def _circles(self) -> tuple[np.ndarray, np.ndarray]:
-        """Centres (K,2) and radii (K,) of the cylinders and the poles."""
-        circles = [(o.x, o.y, o.radius) for o in self.obstacles if o.shape == 'cylinder']
-        circles += [(p.x, p.y, p.radius) for p in self.landmarks]
-        table = np.array(circles, dtype=float).reshape(-1, 3)
-        return table[:, :2], table[:, 2]
+    @property
+    def moving_obstacles(self) -> tuple[Obstacle, ...]:
+        return tuple(o for o in self.obstacles if o.moving)
 
-    def _boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Centres (K,2), half extents (K,2) and yaws (K,) of the boxes."""
-        boxes = [(o.x, o.y, o.size[0] / 2, o.size[1] / 2, o.yaw) for o in self.obstacles if o.shape == 'box']
-        table = np.array(boxes, dtype=float).reshape(-1, 5)
-        return table[:, :2], table[:, 2:4], table[:, 4]
+    def _circles(self, t=0.0) -> list[tuple[np.ndarray, float]]:
+        """(centre, radius) of the cylinders and the poles at time(s) t: centre (2,) or t.shape + (2,)."""
+        circles = [(o.position(t), o.radius) for o in self.obstacles if o.shape == 'cylinder']
+        return circles + [(np.array([p.x, p.y]), p.radius) for p in self.landmarks]
 
-    def surface_points(self, spacing: float = 0.01) -> np.ndarray:
-        """Outline points (N,2) of every obstacle and pole, about `spacing` apart.
+    def _boxes(self, t=0.0) -> list[tuple[np.ndarray, np.ndarray, float]]:
+        """(centre, half extents (2,), yaw) of the boxes at time(s) t."""
+        return [(o.position(t), np.array(o.size[:2]) / 2, o.yaw) for o in self.obstacles if o.shape == 'box']
+
+    def surface_points(self, spacing: float = 0.01, t: float = 0.0) -> np.ndarray:
+        """Outline points (N,2) of every obstacle and pole at sim time t, about `spacing` apart.
 
         This is what a laser looking from all sides would return; the planner
         experiments use it as the conservative obstacle point set.
         """
         if not (math.isfinite(spacing) and spacing > 0):
             raise ValueError(f'spacing must be a finite number > 0, got {spacing!r}')
+        t = _scalar_time(t)
         outlines = [np.empty((0, 2))]
-        centres, radii = self._circles()
-        for centre, radius in zip(centres, radii):
+        for centre, radius in self._circles(t):
             count = max(8, math.ceil(2 * math.pi * radius / spacing))
             angles = np.linspace(0.0, 2 * math.pi, count, endpoint=False)
             outlines.append(centre + radius * np.column_stack([np.cos(angles), np.sin(angles)]))
-        centres, halves, yaws = self._boxes()
-        for centre, (hx, hy), yaw in zip(centres, halves, yaws):
+        for centre, (hx, hy), yaw in self._boxes(t):
             corners = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
             edges = []
             for begin, end in zip(corners, np.roll(corners, -1, axis=0)):
@@ -129,8 +159,12 @@ class Scenario:
             outlines.append(centre + np.vstack(edges) @ rotation.T)
         return np.vstack(outlines)
 
-    def clearance(self, points: np.ndarray) -> np.ndarray:
-        """Distance (N,) from each (x, y) to the nearest obstacle or pole surface; negative inside one."""
+    def clearance(self, points: np.ndarray, t=0.0) -> np.ndarray:
+        """Distance (N,) from each (x, y) to the nearest obstacle or pole surface; negative inside one.
+
+        t: the sim time of every point (a number), or of each point (shape (N,)): the moving obstacles
+        are placed where they were at that time.
+        """
         points = np.asarray(points, dtype=float)
         if points.ndim == 1:
             points = points[None, :]
@@ -138,13 +172,15 @@ class Scenario:
             raise ValueError(f'points must have shape (N, 2), got {points.shape}')
         if not np.all(np.isfinite(points)):
             raise ValueError('points must be finite, got NaN or infinite coordinates')
+        t = np.asarray(t, dtype=float)
+        if t.ndim > 1 or (t.ndim == 1 and len(t) != len(points)):
+            raise ValueError(f't must be a number or have shape ({len(points)},), got shape {t.shape}')
+        if not np.all(np.isfinite(t)):
+            raise ValueError('t must be finite')
         nearest = np.full(len(points), np.inf)
-        centres, radii = self._circles()
-        if len(radii):
-            distances = np.linalg.norm(points[:, None, :] - centres[None], axis=2) - radii[None]
-            nearest = np.minimum(nearest, distances.min(axis=1))
-        centres, halves, yaws = self._boxes()
-        for centre, half, yaw in zip(centres, halves, yaws):
+        for centre, radius in self._circles(t):
+            nearest = np.minimum(nearest, np.linalg.norm(points - centre, axis=-1) - radius)
+        for centre, half, yaw in self._boxes(t):
             local = (points - centre) @ _rotation(yaw)
             excess = np.abs(local) - half
             outside = np.linalg.norm(np.maximum(excess, 0.0), axis=1)
@@ -152,18 +188,20 @@ class Scenario:
             nearest = np.minimum(nearest, outside + inside)
         return nearest
 
-    def ray_ranges(self, origin: tuple[float, float], angles: np.ndarray, max_range: float) -> np.ndarray:
-        """Range (N,) along each ray from `origin` at map-frame `angles` to the first surface, +inf if none within max_range.
+    def ray_ranges(self, origin: tuple[float, float], angles: np.ndarray, max_range: float,
+                   t: float = 0.0) -> np.ndarray:
+        """Range (N,) along each ray from `origin` at map-frame `angles` to the first surface at sim time t,
+        +inf if none within max_range.
 
         An analytic 2-D ray cast (the simulator's laser uses pybullet); the
         experiment scripts use it to know which points a laser would return.
         """
         origin = np.asarray(origin, dtype=float)
         angles = np.asarray(angles, dtype=float)
+        t = _scalar_time(t)
         directions = np.column_stack([np.cos(angles), np.sin(angles)])
         hits = np.full(len(angles), np.inf)
-        centres, radii = self._circles()
-        for centre, radius in zip(centres, radii):
+        for centre, radius in self._circles(t):
             offset = origin - centre
             half_b = directions @ offset
             discriminant = half_b ** 2 - (offset @ offset - radius ** 2)
@@ -171,8 +209,7 @@ class Scenario:
             entry = np.where(-half_b - root >= 0.0, -half_b - root, -half_b + root)
             valid = (discriminant >= 0.0) & (entry >= 0.0)
             hits = np.where(valid, np.minimum(hits, entry), hits)
-        centres, halves, yaws = self._boxes()
-        for centre, half, yaw in zip(centres, halves, yaws):
+        for centre, half, yaw in self._boxes(t):
             rotation = _rotation(yaw)
             local_origin = (origin - centre) @ rotation
             local_directions = directions @ rotation
@@ -186,6 +223,12 @@ class Scenario:
             valid = (t_enter <= t_exit) & (t_exit >= 0.0)
             hits = np.where(valid, np.minimum(hits, entry), hits)
         return np.where(hits <= max_range, hits, np.inf)
+
+
+def _scalar_time(t) -> float:
+    if isinstance(t, bool) or not isinstance(t, (int, float, np.floating, np.integer)) or not math.isfinite(t):
+        raise ValueError(f't must be a finite number (sim time in s), got {t!r}')
+    return float(t)
 
 
 def _rotation(yaw: float) -> np.ndarray:
@@ -297,21 +340,62 @@ class _Parser:
         shape = value.get('shape')
         if shape not in SHAPES:
             self.fail(f'{field}.shape', shape, f'one of {list(SHAPES)}')
-        common = {'shape', 'x', 'y', 'landmark'}
+        moving = 'motion' in value
+        if moving:
+            for name in ('x', 'y'):
+                if name in value:
+                    raise ScenarioError(f"{self.path}: field '{field}.{name}' is not allowed with motion: a moving "
+                                        f"obstacle starts at motion.waypoints[0]; leave x and y out")
+            common, optional = {'shape', 'motion'}, {'landmark'}
+        else:
+            common, optional = {'shape', 'x', 'y', 'landmark'}, set()
         if shape == 'cylinder':
-            fields = self.mapping(value, field, common | {'radius', 'height'}, set())
+            fields = self.mapping(value, field, common | {'radius', 'height'}, optional)
             radius, size, yaw = self.number(fields['radius'], f'{field}.radius', positive=True), None, 0.0
             height = self.number(fields['height'], f'{field}.height', positive=True)
         else:
-            fields = self.mapping(value, field, common | {'size'}, {'yaw'})
+            fields = self.mapping(value, field, common | {'size'}, optional | {'yaw'})
             raw = fields['size']
             if not isinstance(raw, list) or len(raw) != 3:
                 self.fail(f'{field}.size', raw, 'a list [sx, sy, sz] of three numbers > 0')
             size = tuple(self.number(s, f'{field}.size[{i}]', positive=True) for i, s in enumerate(raw))
             radius, yaw, height = None, self.number(fields.get('yaw', 0.0), f'{field}.yaw'), size[2]
-        return Obstacle(shape=shape, x=self.number(fields['x'], f'{field}.x'), y=self.number(fields['y'], f'{field}.y'),
-                        height=height, landmark=self.boolean(fields['landmark'], f'{field}.landmark'),
-                        radius=radius, size=size, yaw=yaw)
+        if moving:
+            motion = self.motion(fields['motion'], f'{field}.motion')
+            landmark = self.boolean(fields.get('landmark', False), f'{field}.landmark')
+            if landmark:
+                self.fail(f'{field}.landmark', landmark, 'false or left out: a moving obstacle is never a landmark')
+            x, y = motion.waypoints[0]
+        else:
+            motion = None
+            landmark = self.boolean(fields['landmark'], f'{field}.landmark')
+            x, y = self.number(fields['x'], f'{field}.x'), self.number(fields['y'], f'{field}.y')
+        return Obstacle(shape=shape, x=x, y=y, height=height, landmark=landmark, radius=radius, size=size, yaw=yaw,
+                        motion=motion)
+
+    def motion(self, value, field: str) -> Motion:
+        fields = self.mapping(value, field, {'waypoints', 'speed', 'mode'}, {'start_delay'})
+        raw = fields['waypoints']
+        if not isinstance(raw, list) or len(raw) < 2:
+            self.fail(f'{field}.waypoints', raw, 'a list of at least two waypoints [x, y]')
+        waypoints = []
+        for index, point in enumerate(raw):
+            name = f'{field}.waypoints[{index}]'
+            if not isinstance(point, list) or len(point) != 2:
+                self.fail(name, point, 'a waypoint [x, y] of two numbers')
+            waypoints.append((self.number(point[0], f'{name}[0]'), self.number(point[1], f'{name}[1]')))
+        if all(point == waypoints[0] for point in waypoints):
+            self.fail(f'{field}.waypoints', raw, 'waypoints that are not all the same point')
+        speed = self.number(fields['speed'], f'{field}.speed')
+        if not 0.0 < speed <= MAX_SPEED_M_S:
+            self.fail(f'{field}.speed', fields['speed'], f'a speed > 0 and <= {MAX_SPEED_M_S} m/s')
+        mode = fields['mode']
+        if mode not in MOTION_MODES:
+            self.fail(f'{field}.mode', mode, f'one of {list(MOTION_MODES)}')
+        delay = self.number(fields.get('start_delay', 0.0), f'{field}.start_delay')
+        if delay < 0.0:
+            self.fail(f'{field}.start_delay', fields['start_delay'], 'a number of seconds >= 0')
+        return Motion(waypoints=tuple(waypoints), speed=speed, mode=mode, start_delay=delay)
 
     def pole(self, value, field: str) -> Pole:
         fields = self.mapping(value, field, {'x', 'y', 'radius'}, {'height'})
@@ -320,9 +404,19 @@ class _Parser:
                     height=self.number(fields.get('height', DEFAULT_POLE_HEIGHT_M), f'{field}.height', positive=True))
 
     def check_free(self, scenario: Scenario, obstacles: tuple[Obstacle, ...], landmarks: tuple[Pole, ...]):
-        """No obstacle or pole may overlap the robot's footprint at the start or at the goal."""
+        """No obstacle or pole may overlap the robot's footprint at the start or at the goal.
+
+        A moving obstacle is checked at each of its waypoints (where it stands or turns); the route between
+        them may cross the start or the goal.
+        """
         places = {'start': (scenario.start.x, scenario.start.y), 'goal': scenario.goal}
-        items = [(f'obstacles[{i}]', o) for i, o in enumerate(obstacles)]
+        items = []
+        for i, o in enumerate(obstacles):
+            if o.moving:
+                items += [(f'obstacles[{i}].motion.waypoints[{j}]', replace(o, x=wx, y=wy, motion=None))
+                          for j, (wx, wy) in enumerate(o.motion.waypoints)]
+            else:
+                items.append((f'obstacles[{i}]', o))
         items += [(f'landmarks[{i}]', p) for i, p in enumerate(landmarks)]
         for field, item in items:
             alone = Scenario(name='', start=scenario.start, goal=scenario.goal,

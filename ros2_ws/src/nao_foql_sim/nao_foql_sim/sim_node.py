@@ -3,8 +3,12 @@
 The simulation runs in its own thread and owns sim time: every control step it
 publishes /clock, /odom (the commanded motion integrated without noise, so it
 drifts from the truth as a real NAO's does) and /sim/ground_truth (evaluation
-only, frame `map` = the start pose); every 0.1 s of sim time /scan and
-/joint_states; every second /sim/status. The main thread spins the executor:
+only, frame `map` = the start pose); every 0.1 s of sim time /scan,
+/joint_states and /sim/obstacles (the true poses of the moving obstacles at
+the scan's sim time, a visualization_msgs/MarkerArray in `map`: one marker per
+moving obstacle, id = its index in the scenario's obstacles, an empty array
+when nothing moves; evaluation and viewers only, no navigation node reads it);
+every second /sim/status. The main thread spins the executor:
 /cmd_vel is stamped with the sim time it arrived at (so the 0.5 s watchdog
 works in sim time) and applied at the next step. Before each step the
 lockstep (pacing.CommandLockstep) may hold the clock until a command arrives;
@@ -30,11 +34,12 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, LaserScan
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import Marker, MarkerArray
 
 from nao_foql_sim.pacing import (
     TIME_EPSILON_S, CommandLockstep, LockstepConfig, Permit, RealTimePacer, fallback_real_time_factor)
 from nao_foql_sim.parameters import Spec, declare, watch
-from nao_foql_sim.scenario import load_scenario
+from nao_foql_sim.scenario import Pose2D, load_scenario
 from nao_foql_sim.simulation import SimConfig, Simulation
 from nao_foql_sim.stop_signals import StopSignals
 from nao_foql_sim.world import MODELS
@@ -44,6 +49,8 @@ STATUS_PERIOD_S = 1.0
 STALL_STEPS = 5
 """The pacer re-bases after falling this many control periods behind (0.1 s of sim time at 50 Hz)."""
 LOG_THROTTLE_S = 10.0
+OBSTACLE_MARKER_NS = 'sim_obstacles'
+OBSTACLE_MARKER_COLOUR = (0.55, 0.25, 0.75, 0.8)
 
 SIM_DEFAULTS, LOCKSTEP_DEFAULTS = SimConfig(), LockstepConfig()
 PARAMETERS = (
@@ -143,6 +150,7 @@ class SimNode(Node):
         self.truth_publisher = self.create_publisher(Odometry, '/sim/ground_truth', 10)
         self.joint_publisher = self.create_publisher(JointState, '/joint_states', 10)
         self.status_publisher = self.create_publisher(SimStatus, '/sim/status', 10)
+        self.obstacles_publisher = self.create_publisher(MarkerArray, '/sim/obstacles', 10)
         self.create_subscription(Twist, '/cmd_vel', self.on_cmd_vel, 10)
         self.create_service(Trigger, '/sim/reset', self.on_reset)
         if self.config.gui:
@@ -271,6 +279,7 @@ class SimNode(Node):
         if ranges is not None:
             self.scan_publisher.publish(self.scan_message(ranges, stamp))
             self.joint_publisher.publish(self.joint_message(stamp))
+            self.obstacles_publisher.publish(self.obstacles_message(stamp))
 
     def scan_message(self, ranges, stamp):
         laser = self.config.laser
@@ -283,6 +292,32 @@ class SimNode(Node):
         msg.range_min, msg.range_max = laser.range_min, laser.range_max
         msg.ranges = ranges.astype(np.float32).tolist()
         return msg
+
+    def obstacles_message(self, stamp):
+        """The moving obstacles now, in `map` (the same frame and transformation as /sim/ground_truth)."""
+        markers = MarkerArray()
+        for state in self.sim.moving_obstacles():
+            obstacle = state.obstacle
+            x, y, yaw = self.map_pose(Pose2D(state.x, state.y, obstacle.yaw))
+            marker = Marker()
+            marker.header.stamp = stamp
+            marker.header.frame_id = 'map'
+            marker.ns = OBSTACLE_MARKER_NS
+            marker.id = state.index
+            marker.action = Marker.ADD
+            marker.pose.position.x, marker.pose.position.y = float(x), float(y)
+            marker.pose.position.z = obstacle.height / 2.0
+            marker.pose.orientation.z, marker.pose.orientation.w = math.sin(yaw / 2.0), math.cos(yaw / 2.0)
+            if obstacle.shape == 'cylinder':
+                marker.type = Marker.CYLINDER
+                marker.scale.x = marker.scale.y = 2.0 * obstacle.radius
+                marker.scale.z = obstacle.height
+            else:
+                marker.type = Marker.CUBE
+                marker.scale.x, marker.scale.y, marker.scale.z = (float(v) for v in obstacle.size)
+            marker.color.r, marker.color.g, marker.color.b, marker.color.a = OBSTACLE_MARKER_COLOUR
+            markers.markers.append(marker)
+        return markers
 
     def joint_message(self, stamp):
         msg = JointState()
@@ -299,6 +334,7 @@ class SimNode(Node):
         wall = time.monotonic() - self._wall_start
         msg.real_time_factor = status.sim_time / wall if wall > 0 else 0.0
         msg.collisions = status.collisions
+        msg.collisions_hit_standing = status.collisions_hit_standing
         msg.min_clearance = status.min_clearance
         msg.commanded = status.sim_time - self._last_command_time <= self.config.command_timeout_s
         return msg

@@ -2,8 +2,10 @@
 
 One `step()` advances one control period (1/control_rate_hz, default 20 ms):
 the watchdog, the walker (true pose with the paper's noise, odometry without),
-the gait, the pybullet pose, the collision check; every scan period (0.1 s at
-10 Hz) the step also returns a laser scan taken at the new pose. Nothing here
+the gait, the pybullet pose, the moving obstacles placed at the new sim time
+(motion.py, kinematic), the collision check (by kind, collisions.py); every
+scan period (0.1 s at 10 Hz) the step also returns a laser scan taken at the
+new pose, moving obstacles where they are at that sim time. Nothing here
 reads a wall clock, so a run is fully determined by the scenario, the config
 (its seed included) and the commands; pacing.py holds the node's steps to
 wall time and to the commands.
@@ -64,9 +66,20 @@ class SimConfig:
 
 class SimStatus(NamedTuple):
     sim_time: float
-    collisions: int
+    collisions: int           # contacts the robot moved into (collisions.ROBOT_MOVING)
     min_clearance: float      # m, smallest robot-obstacle surface distance so far; inf: none within 1 m
     touching: int             # obstacles in contact now
+    collisions_hit_standing: int = 0   # a moving obstacle into the robot standing still (collisions.HIT_STANDING)
+
+
+class ObstacleState(NamedTuple):
+    """A moving obstacle's true state at the current sim time, world (scenario) frame."""
+    index: int                # its index in scenario.obstacles
+    obstacle: object          # the scenario.Obstacle (shape and size)
+    x: float
+    y: float
+    vx: float
+    vy: float
 
 
 class Simulation:
@@ -96,7 +109,8 @@ class Simulation:
                                self.config.ray_threads)
         self.collision_monitor.reset()
         self._pose_robot()
-        self.collision_monitor.update()
+        self.world.move_obstacles(self.sim_time)
+        self.collision_monitor.update(self.walker.ground_truth()[3:], self._moving_velocities())
 
     @property
     def dt(self) -> float:
@@ -110,6 +124,10 @@ class Simulation:
     @property
     def collisions(self) -> int:
         return self.collision_monitor.count
+
+    @property
+    def collisions_hit_standing(self) -> int:
+        return self.collision_monitor.hit_standing_count
 
     @property
     def min_clearance(self) -> float:
@@ -128,22 +146,40 @@ class Simulation:
         self.walker.advance(self.sim_time, self.dt)
         self._step_count += 1
         self._pose_robot()
-        self.collision_monitor.update()
+        self.world.move_obstacles(self.sim_time)
+        self.collision_monitor.update(self.walker.ground_truth()[3:], self._moving_velocities())
         if self._step_count % self.config.steps_per_scan == 0:
             return self.scan()
         return None
+
+    def _moving_velocities(self) -> dict:
+        """{pybullet body id: (vx, vy)} of the moving obstacles at the current sim time."""
+        return {body: tuple(obstacle.motion.velocity(self.sim_time)) for body, obstacle in self.world.moving}
+
+    def moving_obstacles(self) -> list[ObstacleState]:
+        """True states of the moving obstacles at the current sim time (world frame). Evaluation and viewers only."""
+        t = self.sim_time
+        states = []
+        for index, obstacle in enumerate(self.scenario.obstacles):
+            if obstacle.moving:
+                (x, y), (vx, vy) = obstacle.motion.position(t), obstacle.motion.velocity(t)
+                states.append(ObstacleState(index, obstacle, float(x), float(y), float(vx), float(vy)))
+        return states
 
     def _pose_robot(self) -> None:
         truth = self.walker.ground_truth()
         self.world.set_robot_state(truth.x, truth.y, truth.yaw, self.walker.joint_positions())
 
-    def scan(self) -> np.ndarray:
-        """Ranges of one scan from the true laser pose now (beam order of config.laser)."""
+    def scan_origin(self) -> tuple[float, float, float]:
+        """The true laser position (world frame) now."""
         truth = self.walker.ground_truth()
         c, s = np.cos(truth.yaw), np.sin(truth.yaw)
         ox, oy, oz = self.laser_offset
-        origin = (truth.x + c * ox - s * oy, truth.y + s * ox + c * oy, oz)
-        return self.laser.scan(origin, truth.yaw)
+        return (truth.x + c * ox - s * oy, truth.y + s * ox + c * oy, oz)
+
+    def scan(self) -> np.ndarray:
+        """Ranges of one scan from the true laser pose now (beam order of config.laser)."""
+        return self.laser.scan(self.scan_origin(), self.walker.ground_truth().yaw)
 
     def odometry(self) -> PlanarState:
         """What the robot believes: pose in `odom` (origin = start pose), commanded body velocity."""
@@ -158,12 +194,14 @@ class Simulation:
         return self.walker.joint_positions()
 
     def status(self) -> SimStatus:
-        return SimStatus(self.sim_time, self.collisions, self.min_clearance, len(self.collision_monitor.touching))
+        return SimStatus(self.sim_time, self.collisions, self.min_clearance, len(self.collision_monitor.touching),
+                         self.collisions_hit_standing)
 
     def reset(self) -> None:
         """Back to the start pose with zero odometry, a fresh noise stream from the seed and no collisions.
 
-        Sim time keeps running so that /clock never goes backwards.
+        Sim time keeps running so that /clock never goes backwards; the moving obstacles follow sim time
+        and are not rewound.
         """
         self._start_run()
 

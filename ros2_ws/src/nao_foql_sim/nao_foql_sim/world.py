@@ -3,7 +3,11 @@
 Headless (DIRECT) by default; gui=True opens the pybullet window. Gravity is
 off and the world is never stepped physically: the robot is posed
 kinematically (base reset and all joints in one call), which is what makes the
-simulator fast and a biped unable to fall over (PLATFORM.md).
+simulator fast and a biped unable to fall over (PLATFORM.md). Moving
+obstacles are kinematic too: static bodies (mass 0) that `move_obstacles(t)`
+places where their motion (motion.py) has them at sim time t, with
+resetBasePositionAndOrientation, so no contact ever pushes them and the laser's
+ray casts see them where they are.
 """
 from math import cos, sin
 import os
@@ -26,6 +30,7 @@ QIBULLET_HELP = (
 )
 
 OBSTACLE_COLOUR = (0.75, 0.3, 0.25, 1.0)
+MOVING_OBSTACLE_COLOUR = (0.55, 0.25, 0.75, 1.0)
 LANDMARK_OBSTACLE_COLOUR = (0.85, 0.55, 0.15, 1.0)
 POLE_COLOUR = (0.2, 0.4, 0.85, 1.0)
 PATH_COLOUR = (0.1, 0.7, 0.2)
@@ -54,6 +59,9 @@ class World:
             pybullet.setGravity(0.0, 0.0, 0.0, physicsClientId=self.client)
             self._add_floor()
             self.obstacle_ids = tuple(self._add_obstacle(obstacle) for obstacle in scenario.obstacles)
+            self.moving = tuple((body, obstacle) for body, obstacle in zip(self.obstacle_ids, scenario.obstacles)
+                                if obstacle.moving)
+            """(pybullet body id, Obstacle) of each moving obstacle, in scenario order."""
             self.pole_ids = tuple(self._add_pole(pole) for pole in scenario.landmarks)
             self.robot_id, self._root_in_base = (self._load_qibullet() if model == 'qibullet'
                                                  else self._load_primitive())
@@ -86,7 +94,8 @@ class World:
                                         baseOrientation=_yaw_quaternion(yaw), physicsClientId=self.client)
 
     def _add_obstacle(self, obstacle) -> int:
-        colour = LANDMARK_OBSTACLE_COLOUR if obstacle.landmark else OBSTACLE_COLOUR
+        colour = (MOVING_OBSTACLE_COLOUR if obstacle.moving else
+                  LANDMARK_OBSTACLE_COLOUR if obstacle.landmark else OBSTACLE_COLOUR)
         if obstacle.shape == 'cylinder':
             return self._add_static(pybullet.GEOM_CYLINDER, {'radius': obstacle.radius}, obstacle.height,
                                     obstacle.x, obstacle.y, obstacle.yaw, colour)
@@ -129,6 +138,13 @@ class World:
         if missing:
             raise RuntimeError(f'the robot model lacks the NAO joints {missing}')
         return [index_by_name[name] for name in JOINT_NAMES]
+
+    def move_obstacles(self, t: float) -> None:
+        """Place every moving obstacle where its motion has it at sim time t (yaw unchanged)."""
+        for body, obstacle in self.moving:
+            x, y = obstacle.motion.position(t)
+            pybullet.resetBasePositionAndOrientation(body, [float(x), float(y), obstacle.height / 2.0],
+                                                     _yaw_quaternion(obstacle.yaw), physicsClientId=self.client)
 
     def set_robot_state(self, x: float, y: float, yaw: float, joint_positions) -> None:
         """Pose base_link at (x, y, yaw) on the floor and set the joints (JOINT_NAMES order)."""

@@ -1,0 +1,114 @@
+"""Moving obstacles in the Simulation: kinematic bodies on sim time, seen by the laser, collisions by kind."""
+import math
+
+import numpy as np
+import pybullet
+import pytest
+
+from nao_foql_sim.collisions import (HIT_STANDING, ROBOT_MOVING, STANDING_SPEED_M_S, STANDING_TURN_RAD_S,
+                                     collision_kind)
+from nao_foql_sim.laser import LaserSpec
+from nao_foql_sim.simulation import SimConfig, Simulation
+from sim_scenarios import cylinder, make_scenario, moving_box, walker
+
+NOISELESS = SimConfig(motion_noise_q=0.0, laser=LaserSpec(range_noise_std=0.0))
+
+
+def drive(simulation, command, seconds):
+    for index in range(round(seconds / simulation.dt)):
+        if index % 5 == 0:
+            simulation.set_command(*command)
+        simulation.step()
+
+
+def body_xy(simulation, body):
+    position, _ = pybullet.getBasePositionAndOrientation(body, physicsClientId=simulation.world.client)
+    return np.array(position)
+
+
+def test_moving_bodies_follow_their_motion_in_sim_time_and_are_never_pushed():
+    person = walker([(1.0, -1.0), (1.0, 1.0)], speed=0.5, mode='pingpong', start_delay=0.4)
+    crate = moving_box([(2.0, 1.0), (3.0, 1.0), (3.0, 2.0)], yaw=0.3, speed=1.0, mode='loop')
+    scenario = make_scenario([cylinder(0.6, 0.8), person, crate], goal=(2.5, 0.0))
+    with Simulation(scenario, NOISELESS) as simulation:
+        (person_id, _), (crate_id, _) = simulation.world.moving
+        for _ in range(300):   # 6 s: the walker's pingpong turns at y = 1 and the crate's loop closes
+            simulation.set_command(0.0, 0.0, 0.0)
+            simulation.step()
+            t = simulation.sim_time
+            for body, obstacle in ((person_id, person), (crate_id, crate)):
+                np.testing.assert_allclose(body_xy(simulation, body),
+                                           [*obstacle.motion.position(t), obstacle.height / 2], atol=1e-9)
+        _, orientation = pybullet.getBasePositionAndOrientation(crate_id, physicsClientId=simulation.world.client)
+        assert orientation[2:] == pytest.approx((math.sin(0.15), math.cos(0.15)))   # translates, keeps its yaw
+        states = simulation.moving_obstacles()
+        assert [s.index for s in states] == [1, 2]
+        assert (states[0].x, states[0].y) == pytest.approx(tuple(person.motion.position(6.0)))
+        assert (states[0].vx, states[0].vy) == pytest.approx(tuple(person.motion.velocity(6.0)))
+
+
+def test_the_laser_sees_a_moving_body_where_it_is():
+    person = walker([(1.5, -1.5), (1.5, 1.5)], speed=0.5, mode='pingpong', start_delay=1.0)
+    scenario = make_scenario([person], goal=(3.0, 0.0))
+    with Simulation(scenario, NOISELESS) as simulation:
+        angles = simulation.config.laser.beam_angles()
+        seen = []
+        for _ in range(250):   # 5 s, a scan every 0.1 s
+            scan = simulation.step()
+            if scan is None:
+                continue
+            t = simulation.sim_time
+            origin = simulation.scan_origin()
+            expected = scenario.ray_ranges(origin[:2], angles, simulation.config.laser.range_max, t=t)
+            hit = np.isfinite(expected) & np.isfinite(scan)
+            # Bullet's cylinder is a polygon-like hull: exact in the middle, up to ~2 cm off at grazing beams
+            errors = np.abs(scan[hit] - expected[hit])
+            assert hit.sum() >= 20 and np.median(errors) < 2e-3 and errors.max() < 0.03, (t, errors)
+            assert abs(int(np.isfinite(scan).sum()) - int(np.isfinite(expected).sum())) <= 2   # grazing beams
+            seen.append((t, float(np.min(scan)), float(angles[np.argmin(scan)])))
+    # waiting at (1.5, -1.5) until 1 s, then crossing ahead of the robot: at t = 4 it is at (1.5, 0)
+    at_4 = next(s for s in seen if s[0] == pytest.approx(4.0))
+    laser_x = simulation.laser_offset[0]
+    assert at_4[1] == pytest.approx(1.5 - laser_x - 0.25, abs=3e-3)
+    assert at_4[2] == pytest.approx(0.0, abs=math.radians(0.5))
+    assert seen[0][2] == pytest.approx(math.atan2(-1.5, 1.5 - laser_x), abs=math.radians(5))
+
+
+@pytest.mark.parametrize('speed, turn, obstacle, kind', [
+    (STANDING_SPEED_M_S, 0.0, (0.3, 0.0), HIT_STANDING),
+    (STANDING_SPEED_M_S * (1 + 1e-6), 0.0, (0.3, 0.0), ROBOT_MOVING),
+    (0.0, STANDING_TURN_RAD_S, (0.0, -0.3), HIT_STANDING),
+    (0.0, -STANDING_TURN_RAD_S * (1 + 1e-6), (0.0, -0.3), ROBOT_MOVING),
+    (0.0, 0.0, (0.0, 0.0), ROBOT_MOVING),     # a moving obstacle waiting (start_delay) is static
+    (0.0, 0.0, None, ROBOT_MOVING),           # a static obstacle
+    (0.16, 0.0, (0.3, 0.0), ROBOT_MOVING),    # both moving
+])
+def test_collision_kind_at_its_thresholds(speed, turn, obstacle, kind):
+    direction = (math.cos(0.7), math.sin(0.7))   # the planar speed, whatever its direction
+    assert collision_kind((speed * direction[0], speed * direction[1], turn), obstacle) == kind
+
+
+def test_a_walker_into_the_standing_robot_is_hit_standing():
+    person = walker([(0.0, -1.5), (0.0, 1.5)], speed=0.5, mode='pingpong', start_delay=0.0)
+    with Simulation(make_scenario([person], goal=(2.0, 0.0)), NOISELESS) as simulation:
+        drive(simulation, (0.0, 0.0, 0.0), 4.0)
+        status = simulation.status()
+    assert (status.collisions, status.collisions_hit_standing) == (0, 1)
+    assert status.min_clearance < 0.0
+
+
+def test_the_robot_walking_into_a_walker_counts_against_it():
+    # the walker waits (start_delay) on the course: the robot walks into a body that is not moving
+    waiting = walker([(0.8, 0.0), (0.8, 2.0)], speed=0.3, start_delay=100.0)
+    with Simulation(make_scenario([waiting], goal=(2.0, 0.0)), NOISELESS) as simulation:
+        drive(simulation, (0.16, 0.0, 0.0), 4.0)
+        status = simulation.status()
+    assert (status.collisions, status.collisions_hit_standing) == (1, 0)
+    # both moving: the walker crosses the course as the robot walks into its way
+    person = walker([(0.8, -1.0), (0.8, 1.0)], speed=0.3, start_delay=0.0)
+    with Simulation(make_scenario([person], goal=(2.0, 0.0)), NOISELESS) as simulation:
+        drive(simulation, (0.16, 0.0, 0.0), 4.0)
+        status = simulation.status()
+        events = simulation.collision_monitor.events
+    assert (status.collisions, status.collisions_hit_standing) == (1, 0)
+    assert [kind for _, kind in events] == [ROBOT_MOVING]
