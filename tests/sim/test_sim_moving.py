@@ -12,6 +12,7 @@ from nao_foql_sim.simulation import SimConfig, Simulation
 from sim_scenarios import cylinder, make_scenario, moving_box, walker
 
 NOISELESS = SimConfig(motion_noise_q=0.0, laser=LaserSpec(range_noise_std=0.0))
+SIM_START = SimConfig(motion_noise_q=0.0, laser=LaserSpec(range_noise_std=0.0), obstacle_clock='sim_start')
 
 
 def drive(simulation, command, seconds):
@@ -30,7 +31,7 @@ def test_moving_bodies_follow_their_motion_in_sim_time_and_are_never_pushed():
     person = walker([(1.0, -1.0), (1.0, 1.0)], speed=0.5, mode='pingpong', start_delay=0.4)
     crate = moving_box([(2.0, 1.0), (3.0, 1.0), (3.0, 2.0)], yaw=0.3, speed=1.0, mode='loop')
     scenario = make_scenario([cylinder(0.6, 0.8), person, crate], goal=(2.5, 0.0))
-    with Simulation(scenario, NOISELESS) as simulation:
+    with Simulation(scenario, SIM_START) as simulation:
         (person_id, _), (crate_id, _) = simulation.world.moving
         for _ in range(300):   # 6 s: the walker's pingpong turns at y = 1 and the crate's loop closes
             simulation.set_command(0.0, 0.0, 0.0)
@@ -50,7 +51,7 @@ def test_moving_bodies_follow_their_motion_in_sim_time_and_are_never_pushed():
 def test_the_laser_sees_a_moving_body_where_it_is():
     person = walker([(1.5, -1.5), (1.5, 1.5)], speed=0.5, mode='pingpong', start_delay=1.0)
     scenario = make_scenario([person], goal=(3.0, 0.0))
-    with Simulation(scenario, NOISELESS) as simulation:
+    with Simulation(scenario, SIM_START) as simulation:
         angles = simulation.config.laser.beam_angles()
         seen = []
         for _ in range(250):   # 5 s, a scan every 0.1 s
@@ -90,11 +91,46 @@ def test_collision_kind_at_its_thresholds(speed, turn, obstacle, kind):
 
 def test_a_walker_into_the_standing_robot_is_hit_standing():
     person = walker([(0.0, -1.5), (0.0, 1.5)], speed=0.5, mode='pingpong', start_delay=0.0)
-    with Simulation(make_scenario([person], goal=(2.0, 0.0)), NOISELESS) as simulation:
+    with Simulation(make_scenario([person], goal=(2.0, 0.0)), SIM_START) as simulation:
         drive(simulation, (0.0, 0.0, 0.0), 4.0)
         status = simulation.status()
     assert (status.collisions, status.collisions_hit_standing) == (0, 1)
     assert status.min_clearance < 0.0
+    # the default clock: one short step starts it, the watchdog stops the robot, the person walks into it
+    person = walker([(0.05, -1.5), (0.05, 1.5)], speed=0.5, mode='pingpong', start_delay=1.0)
+    with Simulation(make_scenario([person], goal=(2.0, 0.0)), NOISELESS) as simulation:
+        simulation.set_command(0.05, 0.0, 0.0)
+        for _ in range(250):
+            simulation.step()
+        status = simulation.status()
+    assert status.obstacle_clock_start == 0.0
+    assert (status.collisions, status.collisions_hit_standing) == (0, 1)
+
+
+def test_the_obstacles_clock_starts_at_the_robots_first_step_and_a_reset_rearms_it():
+    person = walker([(1.0, -1.0), (1.0, 1.0)], speed=0.5, mode='pingpong', start_delay=0.5)
+    with Simulation(make_scenario([person], goal=(2.0, 0.0)), NOISELESS) as simulation:
+        (body, _), = simulation.world.moving
+        drive(simulation, (0.0, 0.0, 0.0), 3.0)     # commands of zero do not start it
+        assert math.isnan(simulation.status().obstacle_clock_start) and simulation.obstacle_time == 0.0
+        np.testing.assert_allclose(body_xy(simulation, body)[:2], [1.0, -1.0])
+        simulation.set_command(0.1, 0.0, 0.0)
+        simulation.step()                            # the first walking step: 3.00 -> 3.02 s
+        assert simulation.status().obstacle_clock_start == pytest.approx(3.0)
+        assert simulation.obstacle_time == pytest.approx(0.02)
+        drive(simulation, (0.1, 0.0, 0.0), 1.48)     # to sim time 4.5: 1.5 s on the obstacles' clock
+        assert simulation.obstacle_time == pytest.approx(1.5)
+        np.testing.assert_allclose(body_xy(simulation, body)[:2], [1.0, -0.5], atol=1e-9)
+        state, = simulation.moving_obstacles()
+        assert (state.x, state.y, state.vx, state.vy) == pytest.approx((1.0, -0.5, 0.0, 0.5))
+        simulation.reset()
+        assert math.isnan(simulation.status().obstacle_clock_start)
+        np.testing.assert_allclose(body_xy(simulation, body)[:2], [1.0, -1.0])
+        drive(simulation, (0.1, 0.0, 0.0), 1.5)
+        assert simulation.status().obstacle_clock_start == pytest.approx(4.5)
+        np.testing.assert_allclose(body_xy(simulation, body)[:2], [1.0, -0.5], atol=1e-9)
+    with pytest.raises(ValueError, match='obstacle_clock'):
+        SimConfig(obstacle_clock='wall')
 
 
 def test_the_robot_walking_into_a_walker_counts_against_it():

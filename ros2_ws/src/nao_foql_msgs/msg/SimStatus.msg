@@ -8,4 +8,6 @@ uint32 collisions              # robot-obstacle contact events since start that 
 uint32 collisions_hit_standing # contact events since start of a moving obstacle with the robot standing still
                                # (true body speed <= 0.02 m/s and turn rate <= 0.1 rad/s: nao_foql_sim/collisions.py)
 float64 min_clearance          # smallest robot-obstacle surface distance seen so far [m]; inf: none within 1 m
+float64 obstacle_clock_start   # sim time [s] at which the moving obstacles' clock started (the robot's first step;
+                               # 0 with obstacle_clock sim_start); NaN before. Motion time = sim_time - this
 bool commanded                 # false: no fresh /cmd_vel (watchdog), the robot stands

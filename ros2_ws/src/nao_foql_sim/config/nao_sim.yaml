@@ -10,6 +10,7 @@ nao_sim:
     command_timeout_s: 0.5         # no /cmd_vel for this long (sim s) -> the robot stops
     gui: false                     # open the pybullet window (needs a display)
     model: primitive               # primitive (this package's URDF) | qibullet (if installed)
+    obstacle_clock: first_motion   # moving obstacles' clock starts at the robot's first step | sim_start (sim time 0)
     # Lockstep: /clock never runs more than command_lead_s beyond the sim time of the last /cmd_vel.
     lockstep: true                 # runtime: false = free-running at real_time_factor
     command_lead_s: 0.1            # runtime: >= the velocity source's period (the controller's 0.1 s), or the graph stalls

@@ -13,10 +13,11 @@ same motion:
 - `pingpong`: waypoint 0 -> ... -> last -> ... -> 0, and again (the route
   walked back the same way).
 
-Time is the simulator's sim time (the /clock, seconds since the simulator
-started), so the pose depends on nothing else: a reset of the robot does not
-rewind the obstacles. Every function takes a scalar t or an array of times
-(any shape; positions get a trailing axis of 2).
+t is the time on the moving obstacles' clock, in seconds of sim time: the
+simulator starts that clock at the robot's first step (simulation.py,
+SimStatus.obstacle_clock_start), so t = sim time - obstacle_clock_start and
+t = 0 before it. The pose depends on nothing else. Every function takes a
+scalar t or an array of times (any shape; positions get a trailing axis of 2).
 """
 from dataclasses import dataclass
 import math
@@ -30,7 +31,7 @@ MAX_SPEED_M_S = 1.5
 
 @dataclass(frozen=True)
 class Motion:
-    """A waypoint route (world frame, m), a speed (m/s), a mode and a start delay (s of sim time)."""
+    """A waypoint route (world frame, m), a speed (m/s), a mode and a start delay (s on the obstacles' clock)."""
 
     waypoints: tuple[tuple[float, float], ...]
     speed: float
@@ -75,7 +76,7 @@ class Motion:
         return self.period_length / self.speed
 
     def travelled(self, t) -> np.ndarray:
-        """Metres walked since start_delay at sim time(s) t (0 before it)."""
+        """Metres walked since start_delay at time(s) t (0 before it)."""
         t = np.asarray(t, dtype=float)
         if not np.all(np.isfinite(t)):
             raise ValueError('t must be finite')
@@ -89,7 +90,7 @@ class Motion:
         return index, along - self._cumulative[index]
 
     def position(self, t) -> np.ndarray:
-        """(x, y) at sim time(s) t: shape (2,) for a scalar, t.shape + (2,) for an array."""
+        """(x, y) at time(s) t: shape (2,) for a scalar, t.shape + (2,) for an array."""
         index, into = self._segment(t)
         begin, end = self._route[index], self._route[index + 1]
         length = self._cumulative[index + 1] - self._cumulative[index]
@@ -98,7 +99,7 @@ class Motion:
         return begin + fraction[..., None] * (end - begin)
 
     def velocity(self, t) -> np.ndarray:
-        """(vx, vy) at sim time(s) t: zero before start_delay, else speed along the current segment."""
+        """(vx, vy) at time(s) t: zero before start_delay, else speed along the current segment."""
         index, _ = self._segment(t)
         delta = self._route[index + 1] - self._route[index]
         length = np.hypot(delta[..., 0], delta[..., 1])

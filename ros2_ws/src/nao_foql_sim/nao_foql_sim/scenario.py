@@ -24,7 +24,8 @@ instead of producing a silently different room:
 
 A moving obstacle (`motion`, see motion.py) walks at `speed` m/s (> 0, at
 most 1.5) along two or more `waypoints` in `mode` loop or pingpong, standing
-at waypoint 0 until `start_delay` s of sim time (default 0). It has no x, y of
+at waypoint 0 until `start_delay` s (default 0) on the obstacles' clock, which
+the simulator starts at the robot's first step (simulation.py). It has no x, y of
 its own (waypoint 0 is where it stands), keeps its yaw (it translates), and is
 never a landmark (`landmark` may be left out; true is refused). Every
 waypoint must keep the obstacle clear of the robot's footprint at the start
@@ -33,12 +34,14 @@ and at the goal (the route between waypoints may cross them).
 The geometry helpers (`surface_points`, `clearance`, `ray_ranges`) are plain
 2-D numpy so that tests and experiment scripts can reason about a scenario
 without a physics engine; all shapes are treated as vertical prisms. Each
-takes a sim time `t` (seconds of /clock) for the moving obstacles; the default
-t = 0.0 is the room as the simulator builds it (moving obstacles at waypoint
-0), so callers that pass no time are unchanged on static rooms and see a
-snapshot on moving ones. `clearance` also takes one time per point (an array
-of shape (N,)): the clearance of a true path sampled at times t_i against the
-obstacles where they were at t_i.
+takes a time `t` for the moving obstacles, in seconds on the obstacles' clock
+(t = /clock sim time - SimStatus.obstacle_clock_start; 0 before that clock
+starts); the default t = 0.0 is the room as the simulator builds it and keeps
+it until the robot's first step (moving obstacles at waypoint 0), so callers
+that pass no time are unchanged on static rooms and see that snapshot on
+moving ones. `clearance` also takes one time per point (an array of shape
+(N,)): the clearance of a true path sampled at times t_i against the
+obstacles where they were at t_i (what an evaluation of a run needs).
 """
 import math
 from dataclasses import dataclass, replace
@@ -95,7 +98,7 @@ class Obstacle:
         return self.motion is not None
 
     def position(self, t=0.0) -> np.ndarray:
-        """Centre (x, y) at sim time(s) t: shape (2,) for a scalar, t.shape + (2,) for an array."""
+        """Centre (x, y) at time(s) t on the obstacles' clock: shape (2,) for a scalar, t.shape + (2,) for an array."""
         if self.motion is None:
             return np.broadcast_to(np.array([self.x, self.y]), np.shape(t) + (2,))
         return self.motion.position(t)
@@ -135,7 +138,7 @@ class Scenario:
         return [(o.position(t), np.array(o.size[:2]) / 2, o.yaw) for o in self.obstacles if o.shape == 'box']
 
     def surface_points(self, spacing: float = 0.01, t: float = 0.0) -> np.ndarray:
-        """Outline points (N,2) of every obstacle and pole at sim time t, about `spacing` apart.
+        """Outline points (N,2) of every obstacle and pole at time t (obstacles' clock), about `spacing` apart.
 
         This is what a laser looking from all sides would return; the planner
         experiments use it as the conservative obstacle point set.
@@ -162,8 +165,8 @@ class Scenario:
     def clearance(self, points: np.ndarray, t=0.0) -> np.ndarray:
         """Distance (N,) from each (x, y) to the nearest obstacle or pole surface; negative inside one.
 
-        t: the sim time of every point (a number), or of each point (shape (N,)): the moving obstacles
-        are placed where they were at that time.
+        t: the time (obstacles' clock) of every point (a number), or of each point (shape (N,)): the
+        moving obstacles are placed where they were at that time.
         """
         points = np.asarray(points, dtype=float)
         if points.ndim == 1:
@@ -190,7 +193,7 @@ class Scenario:
 
     def ray_ranges(self, origin: tuple[float, float], angles: np.ndarray, max_range: float,
                    t: float = 0.0) -> np.ndarray:
-        """Range (N,) along each ray from `origin` at map-frame `angles` to the first surface at sim time t,
+        """Range (N,) along each ray from `origin` at map-frame `angles` to the first surface at time t (obstacles' clock),
         +inf if none within max_range.
 
         An analytic 2-D ray cast (the simulator's laser uses pybullet); the
@@ -227,7 +230,7 @@ class Scenario:
 
 def _scalar_time(t) -> float:
     if isinstance(t, bool) or not isinstance(t, (int, float, np.floating, np.integer)) or not math.isfinite(t):
-        raise ValueError(f't must be a finite number (sim time in s), got {t!r}')
+        raise ValueError(f"t must be a finite number (s on the obstacles' clock), got {t!r}")
     return float(t)
 
 

@@ -5,7 +5,8 @@ publishes /clock, /odom (the commanded motion integrated without noise, so it
 drifts from the truth as a real NAO's does) and /sim/ground_truth (evaluation
 only, frame `map` = the start pose); every 0.1 s of sim time /scan,
 /joint_states and /sim/obstacles (the true poses of the moving obstacles at
-the scan's sim time, a visualization_msgs/MarkerArray in `map`: one marker per
+the scan's sim time (the obstacles' clock starts at the robot's first step,
+simulation.py), a visualization_msgs/MarkerArray in `map`: one marker per
 moving obstacle, id = its index in the scenario's obstacles, an empty array
 when nothing moves; evaluation and viewers only, no navigation node reads it);
 every second /sim/status. The main thread spins the executor:
@@ -66,6 +67,8 @@ PARAMETERS = (
          'sim seconds without /cmd_vel after which the robot stops (watchdog)', low=0.0, high=10.0),
     Spec('gui', SIM_DEFAULTS.gui, 'open the pybullet window (needs a display)'),
     Spec('model', SIM_DEFAULTS.model, f'robot model: {" | ".join(MODELS)}'),
+    Spec('obstacle_clock', SIM_DEFAULTS.obstacle_clock,
+         "when the moving obstacles' clock starts: first_motion (the robot's first step) | sim_start"),
     Spec('lockstep', LOCKSTEP_DEFAULTS.lockstep,
          'hold /clock to at most command_lead_s beyond the last /cmd_vel; false = free-running', runtime=True),
     Spec('command_lead_s', LOCKSTEP_DEFAULTS.command_lead_s,
@@ -91,7 +94,7 @@ def settings_from(values: dict) -> SimSettings:
     q = values['motion_noise_q']
     sim = SimConfig(control_rate_hz=values['control_rate_hz'], motion_noise_q=None if q < 0.0 else q,
                     command_timeout_s=values['command_timeout_s'], seed=values['seed'], gui=values['gui'],
-                    model=values['model'])
+                    model=values['model'], obstacle_clock=values['obstacle_clock'])
     factor = values['real_time_factor']
     if not (math.isfinite(factor) and factor >= 0.0):
         raise ValueError(f'real_time_factor must be a number >= 0 (0: as fast as possible), got {factor!r}')
@@ -335,6 +338,7 @@ class SimNode(Node):
         msg.real_time_factor = status.sim_time / wall if wall > 0 else 0.0
         msg.collisions = status.collisions
         msg.collisions_hit_standing = status.collisions_hit_standing
+        msg.obstacle_clock_start = status.obstacle_clock_start
         msg.min_clearance = status.min_clearance
         msg.commanded = status.sim_time - self._last_command_time <= self.config.command_timeout_s
         return msg

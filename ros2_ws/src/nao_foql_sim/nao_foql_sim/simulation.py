@@ -5,12 +5,24 @@ the watchdog, the walker (true pose with the paper's noise, odometry without),
 the gait, the pybullet pose, the moving obstacles placed at the new sim time
 (motion.py, kinematic), the collision check (by kind, collisions.py); every
 scan period (0.1 s at 10 Hz) the step also returns a laser scan taken at the
-new pose, moving obstacles where they are at that sim time. Nothing here
+new pose, moving obstacles where they are at that sim time.
+
+The moving obstacles run on their own clock, in sim time: it starts at the
+beginning of the first control step in which the robot walks (obstacle_clock
+'first_motion', the default), or at sim time 0 ('sim_start'). Before it
+starts they stand at their waypoint 0. The bringup's start-up (node imports,
+numba compiles, discovery) takes a varying amount of sim time before the goal
+is given (60 s measured on this machine at factor 0, the clock running at
+real time while no command comes), so a person "timed to meet the robot" can
+only be timed from the robot's first step. A reset re-arms the clock (the
+obstacles go back to waypoint 0 and wait for the next first step), so a run
+after a reset repeats the first one. Nothing here
 reads a wall clock, so a run is fully determined by the scenario, the config
 (its seed included) and the commands; pacing.py holds the node's steps to
 wall time and to the commands.
 """
 from dataclasses import dataclass, field
+import math
 from math import isfinite
 import time
 from typing import NamedTuple
@@ -22,6 +34,9 @@ from nao_foql_sim.laser import HeadLaser, LaserSpec
 from nao_foql_sim.robot_model import JOINT_NAMES, base_to_laser
 from nao_foql_sim.walker import PlanarState, Walker, WalkLimits
 from nao_foql_sim.world import MODELS, World
+
+
+OBSTACLE_CLOCKS = ('first_motion', 'sim_start')
 
 
 @dataclass(frozen=True)
@@ -38,6 +53,7 @@ class SimConfig:
     gui: bool = False
     model: str = 'primitive'
     ray_threads: int = 1
+    obstacle_clock: str = 'first_motion'   # or 'sim_start': when the moving obstacles' clock starts
 
     def __post_init__(self):
         if not (isfinite(self.control_rate_hz) and self.control_rate_hz > 0.0):
@@ -48,6 +64,8 @@ class SimConfig:
                              f'({self.laser.rate_hz!r} Hz), got {self.control_rate_hz!r}')
         if self.motion_noise_q is not None and not (isfinite(self.motion_noise_q) and self.motion_noise_q >= 0.0):
             raise ValueError(f'motion_noise_q must be None or a finite number >= 0, got {self.motion_noise_q!r}')
+        if self.obstacle_clock not in OBSTACLE_CLOCKS:
+            raise ValueError(f'obstacle_clock must be one of {OBSTACLE_CLOCKS}, got {self.obstacle_clock!r}')
         if self.model not in MODELS:
             raise ValueError(f'model must be one of {MODELS}, got {self.model!r}')
         if not isinstance(self.seed, int) or self.seed < 0:
@@ -70,6 +88,7 @@ class SimStatus(NamedTuple):
     min_clearance: float      # m, smallest robot-obstacle surface distance so far; inf: none within 1 m
     touching: int             # obstacles in contact now
     collisions_hit_standing: int = 0   # a moving obstacle into the robot standing still (collisions.HIT_STANDING)
+    obstacle_clock_start: float = math.nan   # sim time at which the moving obstacles' clock started; NaN: not yet
 
 
 class ObstacleState(NamedTuple):
@@ -108,8 +127,9 @@ class Simulation:
         self.laser = HeadLaser(self.world.client, self.config.laser, np.random.default_rng(laser_seed),
                                self.config.ray_threads)
         self.collision_monitor.reset()
+        self._obstacle_epoch = 0.0 if self.config.obstacle_clock == 'sim_start' else None
         self._pose_robot()
-        self.world.move_obstacles(self.sim_time)
+        self.world.move_obstacles(self.obstacle_time)
         self.collision_monitor.update(self.walker.ground_truth()[3:], self._moving_velocities())
 
     @property
@@ -120,6 +140,17 @@ class Simulation:
     def sim_time(self) -> float:
         """Seconds of simulated time since the start (counted in whole steps, so it never drifts)."""
         return self._step_count * self.config.control_period
+
+    @property
+    def obstacle_time(self) -> float:
+        """Seconds on the moving obstacles' clock (the t of motion.py and of the scenario geometry helpers):
+        sim time since the clock started, 0 before it."""
+        return 0.0 if self._obstacle_epoch is None else self.sim_time - self._obstacle_epoch
+
+    @property
+    def obstacle_clock_start(self) -> float:
+        """Sim time at which the moving obstacles' clock started; NaN while it has not."""
+        return math.nan if self._obstacle_epoch is None else self._obstacle_epoch
 
     @property
     def collisions(self) -> int:
@@ -144,9 +175,11 @@ class Simulation:
     def step(self) -> np.ndarray | None:
         """Advance one control period; return the scan taken at its end when one is due, else None."""
         self.walker.advance(self.sim_time, self.dt)
+        if self._obstacle_epoch is None and any(self.walker.odometry()[3:]):
+            self._obstacle_epoch = self.sim_time   # the robot's first step starts the obstacles' clock
         self._step_count += 1
         self._pose_robot()
-        self.world.move_obstacles(self.sim_time)
+        self.world.move_obstacles(self.obstacle_time)
         self.collision_monitor.update(self.walker.ground_truth()[3:], self._moving_velocities())
         if self._step_count % self.config.steps_per_scan == 0:
             return self.scan()
@@ -154,11 +187,12 @@ class Simulation:
 
     def _moving_velocities(self) -> dict:
         """{pybullet body id: (vx, vy)} of the moving obstacles at the current sim time."""
-        return {body: tuple(obstacle.motion.velocity(self.sim_time)) for body, obstacle in self.world.moving}
+        t = self.obstacle_time
+        return {body: tuple(obstacle.motion.velocity(t)) for body, obstacle in self.world.moving}
 
     def moving_obstacles(self) -> list[ObstacleState]:
         """True states of the moving obstacles at the current sim time (world frame). Evaluation and viewers only."""
-        t = self.sim_time
+        t = self.obstacle_time
         states = []
         for index, obstacle in enumerate(self.scenario.obstacles):
             if obstacle.moving:
@@ -195,13 +229,13 @@ class Simulation:
 
     def status(self) -> SimStatus:
         return SimStatus(self.sim_time, self.collisions, self.min_clearance, len(self.collision_monitor.touching),
-                         self.collisions_hit_standing)
+                         self.collisions_hit_standing, self.obstacle_clock_start)
 
     def reset(self) -> None:
         """Back to the start pose with zero odometry, a fresh noise stream from the seed and no collisions.
 
-        Sim time keeps running so that /clock never goes backwards; the moving obstacles follow sim time
-        and are not rewound.
+        Sim time keeps running so that /clock never goes backwards; the moving obstacles' clock is re-armed
+        (back to waypoint 0 until the robot's next first step; with obstacle_clock 'sim_start' they run on).
         """
         self._start_run()
 
