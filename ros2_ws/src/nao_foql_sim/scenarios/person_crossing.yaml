@@ -10,7 +10,7 @@ start: {x: 0.0, y: 0.0, yaw: 0.0}
 goal: {x: 3.0, y: 0.0}
 obstacles:
   - {shape: cylinder, radius: 0.25, height: 1.7,
-     motion: {waypoints: [[1.5, -1.8], [1.5, 1.8]], speed: 0.3, mode: pingpong, start_delay: 5.0}}
+     motion: {waypoints: [[1.5, -1.8], [1.5, 1.8]], speed: 0.3, mode: pingpong, start_delay: 3.5}}
 landmarks:
   - {x: 0.8, y: -1.2, radius: 0.04}
   - {x: 0.6, y: 1.1, radius: 0.04}
