@@ -1,4 +1,5 @@
 """The shared scenario format: shipped files, validation errors, 2-D geometry."""
+import dataclasses
 import math
 
 import numpy as np
@@ -260,3 +261,18 @@ def test_ray_ranges_and_surface_points_at_a_time():
     assert np.abs(room.clearance(points, t=0.0)).max() > 0.5
     with pytest.raises(ValueError, match='t must be'):
         room.ray_ranges((0.0, 0.0), ahead, 5.6, t=np.array([1.0, 2.0]))
+
+
+@pytest.mark.parametrize('name', MOVING_SCENARIOS)
+def test_shipped_moving_obstacles_keep_off_the_goal_and_the_room(name):
+    """Over 120 s of their clock the moving bodies never come within the planner's safe distance (0.35 m)
+    of the goal, nor touch a static obstacle or pole (kinematic bodies would pass through them)."""
+    scenario = load_scenario(name)
+    static = dataclasses.replace(scenario, obstacles=tuple(o for o in scenario.obstacles if not o.moving))
+    times = np.arange(0.0, 120.0, 0.05)
+    for obstacle in scenario.moving_obstacles:
+        alone = dataclasses.replace(scenario, obstacles=(obstacle,), landmarks=())
+        goal_gap = alone.clearance(np.tile(scenario.goal, (len(times), 1)), t=times)
+        assert goal_gap.min() > 0.35, (obstacle, goal_gap.min())
+        reach = obstacle.radius if obstacle.shape == 'cylinder' else math.hypot(*obstacle.size[:2]) / 2
+        assert static.clearance(obstacle.motion.position(times)).min() > reach, obstacle

@@ -13,16 +13,28 @@ from visualization_msgs.msg import Marker, MarkerArray
 from nao_foql_sim.scenario import load_scenario
 
 MODULE = 'nao_foql_sim.sim_node'
-ROOM = """\
+START = (0.2, -0.1, 0.2)   # not the origin: the markers are in `map` (the start pose), like /sim/ground_truth
+ROOM = f"""\
 name: moving_room
-start: {x: 0.0, y: 0.0}
-goal: {x: 3.0, y: 0.0}
+start: {{x: {START[0]}, y: {START[1]}, yaw: {START[2]}}}
+goal: {{x: 3.0, y: 0.0}}
 obstacles:
-  - {shape: cylinder, radius: 0.2, height: 1.7,
-     motion: {waypoints: [[1.2, -1.0], [1.2, 1.0]], speed: 0.4, mode: pingpong, start_delay: 0.2}}
-  - {shape: box, size: [0.3, 0.4, 1.0], yaw: 0.3,
-     motion: {waypoints: [[2.4, 1.5], [2.4, -1.5]], speed: 0.5, mode: loop}}
+  - {{shape: cylinder, radius: 0.2, height: 1.7,
+     motion: {{waypoints: [[1.2, -1.0], [1.2, 1.0]], speed: 0.4, mode: pingpong, start_delay: 0.2}}}}
+  - {{shape: box, size: [0.3, 0.4, 1.0], yaw: 0.3,
+     motion: {{waypoints: [[2.4, 1.5], [2.4, -1.5]], speed: 0.5, mode: loop}}}}
 """
+
+
+def to_map(xy):
+    dx, dy = xy[0] - START[0], xy[1] - START[1]
+    c, s = math.cos(START[2]), math.sin(START[2])
+    return (c * dx + s * dy, -s * dx + c * dy)
+
+
+def to_world(x, y, yaw):
+    c, s = math.cos(START[2]), math.sin(START[2])
+    return START[0] + c * x - s * y, START[1] + s * x + c * y, yaw + START[2]
 
 
 def seconds(stamp):
@@ -48,9 +60,10 @@ def test_sim_obstacles_move_in_sim_time_from_the_first_step_and_the_laser_sees_t
     assert [m.type for m in first] == [Marker.CYLINDER, Marker.CUBE]
     assert (first[0].scale.x, first[0].scale.y, first[0].scale.z) == pytest.approx((0.4, 0.4, 1.7))
     assert (first[1].scale.x, first[1].scale.y, first[1].scale.z) == pytest.approx((0.3, 0.4, 1.0))
-    assert first[1].pose.orientation.z == pytest.approx(math.sin(0.15))
+    assert first[1].pose.orientation.z == pytest.approx(math.sin((0.3 - START[2]) / 2))   # yaw in map
     for message in obstacles[:5]:
-        assert [(m.pose.position.x, m.pose.position.y) for m in message.markers] == [(1.2, -1.0), (2.4, 1.5)]
+        for marker, xy in zip(message.markers, [(1.2, -1.0), (2.4, 1.5)]):
+            assert (marker.pose.position.x, marker.pose.position.y) == pytest.approx(to_map(xy), abs=1e-9)
     stamps = [seconds(message.markers[0].header.stamp) for message in obstacles]
     np.testing.assert_allclose(np.diff(stamps), 0.1, atol=1e-6)   # 10 Hz of sim time
 
@@ -71,8 +84,8 @@ def test_sim_obstacles_move_in_sim_time_from_the_first_step_and_the_laser_sees_t
         stamp = seconds(message.markers[0].header.stamp)
         t = max(stamp - clock_start, 0.0)
         for marker, obstacle in zip(message.markers, scenario.obstacles):
-            expected = obstacle.motion.position(t)
-            assert (marker.pose.position.x, marker.pose.position.y) == pytest.approx(tuple(expected), abs=1e-6)
+            expected = to_map(obstacle.motion.position(t))
+            assert (marker.pose.position.x, marker.pose.position.y) == pytest.approx(expected, abs=1e-6)
             assert seconds(marker.header.stamp) == stamp
         moved += t > 0.2
     assert moved >= 25
@@ -87,15 +100,16 @@ def test_sim_obstacles_move_in_sim_time_from_the_first_step_and_the_laser_sees_t
         if t < 0.5 or stamp not in truth_at:
             continue
         pose = truth_at[stamp].pose.pose
-        yaw = 2.0 * math.atan2(pose.orientation.z, pose.orientation.w)
+        x, y, yaw = to_world(pose.position.x, pose.position.y,
+                             2.0 * math.atan2(pose.orientation.z, pose.orientation.w))
         ranges = np.array(scan.ranges)
         angles = scan.angle_min + scan.angle_increment * np.arange(len(ranges))
-        expected = scenario.ray_ranges((pose.position.x, pose.position.y), angles + yaw, scan.range_max, t=t)
+        expected = scenario.ray_ranges((x, y), angles + yaw, scan.range_max, t=t)
         both = np.isfinite(ranges) & np.isfinite(expected)
         assert both.sum() >= 20
         assert np.median(np.abs(ranges[both] - expected[both])) < 0.02
         walker = scenario.obstacles[0].motion.position(t)
-        bearings.append((math.atan2(walker[1] - pose.position.y, walker[0] - pose.position.x) - yaw,
+        bearings.append((math.atan2(walker[1] - y, walker[0] - x) - yaw,
                          angles[np.nanargmin(np.where(np.isfinite(ranges), ranges, np.nan))]))
         checked += 1
     assert checked >= 10
