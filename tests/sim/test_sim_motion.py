@@ -91,3 +91,10 @@ def test_top_speed_is_accepted():
     assert Motion(((0.0, 0.0), (1.0, 0.0)), speed=MAX_SPEED_M_S, mode='loop').speed == 1.5
     with pytest.raises(ValueError, match='finite'):
         Motion(((0.0, 0.0), (1.0, 0.0)), speed=1.0, mode='loop').position(math.nan)
+
+
+def test_clock_time_from_the_status_field():
+    from nao_foql_sim.motion import clock_time
+    np.testing.assert_array_equal(clock_time([10.0, 60.0, 61.5], math.nan), [0.0, 0.0, 0.0])
+    np.testing.assert_allclose(clock_time([10.0, 60.0, 61.5], 60.0), [0.0, 0.0, 1.5])
+    assert clock_time(61.5, 60.0) == pytest.approx(1.5)

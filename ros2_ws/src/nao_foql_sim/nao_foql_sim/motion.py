@@ -108,3 +108,15 @@ class Motion:
                                  0.0)
         moving = np.asarray(t, dtype=float) > self.start_delay
         return np.where(moving[..., None], self.speed * direction, 0.0)
+
+
+def clock_time(sim_time, clock_start: float) -> np.ndarray:
+    """Time(s) on the obstacles' clock for /clock sim time(s), given SimStatus.obstacle_clock_start.
+
+    0 before the clock started and while it has not (clock_start NaN): the obstacles stand at waypoint 0.
+    What an evaluation passes as t to Scenario.clearance for a true path stamped in sim time.
+    """
+    sim_time = np.asarray(sim_time, dtype=float)
+    if clock_start is None or math.isnan(clock_start):
+        return np.zeros_like(sim_time)
+    return np.maximum(sim_time - clock_start, 0.0)
