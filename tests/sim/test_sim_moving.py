@@ -148,3 +148,13 @@ def test_the_robot_walking_into_a_walker_counts_against_it():
         events = simulation.collision_monitor.events
     assert (status.collisions, status.collisions_hit_standing) == (1, 0)
     assert [kind for _, kind in events] == [ROBOT_MOVING]
+
+
+def test_no_robot_node_reads_the_true_obstacle_poses():
+    """/sim/obstacles is for viewers and evaluation, as /sim/ground_truth is (DESIGN.md): only the simulator
+    package may name it."""
+    from pathlib import Path
+    src = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src'
+    readers = [path for path in src.rglob('*.py')
+               if '/sim/obstacles' in path.read_text() and 'nao_foql_sim' not in path.parts]
+    assert readers == []
