@@ -108,11 +108,16 @@ def test_sim_obstacles_move_in_sim_time_from_the_first_step_and_the_laser_sees_t
         both = np.isfinite(ranges) & np.isfinite(expected)
         assert both.sum() >= 20
         assert np.median(np.abs(ranges[both] - expected[both])) < 0.02
+        # the returns on the walker's surface (within 3 cm, the range noise is 1 cm) are centred on it
         walker = scenario.obstacles[0].motion.position(t)
-        bearings.append((math.atan2(walker[1] - y, walker[0] - x) - yaw,
-                         angles[np.nanargmin(np.where(np.isfinite(ranges), ranges, np.nan))]))
+        valid = np.isfinite(ranges)
+        points = np.column_stack([x + ranges[valid] * np.cos(angles[valid] + yaw),
+                                  y + ranges[valid] * np.sin(angles[valid] + yaw)])
+        on_walker = np.abs(np.hypot(*(points - walker).T) - 0.2) < 0.03
+        assert on_walker.sum() >= 5
+        bearings.append((math.atan2(walker[1] - y, walker[0] - x) - yaw, float(np.mean(angles[valid][on_walker]))))
         checked += 1
     assert checked >= 10
     seen, truth = np.array(bearings)[:, 1], np.array(bearings)[:, 0]
-    np.testing.assert_allclose(seen, truth, atol=math.radians(4))   # the nearest return is the walker
+    np.testing.assert_allclose(seen, truth, atol=math.radians(2))   # the laser sees the walker where it is
     assert seen.max() - seen.min() > math.radians(30)               # ... and it moves across the scan
