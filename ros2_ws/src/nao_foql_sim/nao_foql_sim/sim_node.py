@@ -3,8 +3,13 @@
 The simulation runs in its own thread and owns sim time: every control step it
 publishes /clock, /odom (the commanded motion integrated without noise, so it
 drifts from the truth as a real NAO's does) and /sim/ground_truth (evaluation
-only, frame `map` = the start pose); every 0.1 s of sim time /scan and
-/joint_states; every second /sim/status. The main thread spins the executor:
+only, frame `map` = the start pose); every 0.1 s of sim time /scan,
+/joint_states and /sim/obstacles (the true poses of the moving obstacles at
+the scan's sim time (the obstacles' clock starts at the robot's first step,
+simulation.py), a visualization_msgs/MarkerArray in `map`: one marker per
+moving obstacle, id = its index in the scenario's obstacles, an empty array
+when nothing moves; evaluation and viewers only, no navigation node reads it);
+every second /sim/status. The main thread spins the executor:
 /cmd_vel is stamped with the sim time it arrived at (so the 0.5 s watchdog
 works in sim time) and applied at the next step. Before each step the
 lockstep (pacing.CommandLockstep) may hold the clock until a command arrives;
@@ -30,12 +35,13 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, LaserScan
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import Marker, MarkerArray
 
 from nao_foql_sim.pacing import (
     TIME_EPSILON_S, CommandLockstep, LockstepConfig, Permit, RealTimePacer, fallback_real_time_factor)
 from nao_foql_sim.parameters import Spec, declare, watch
 from nao_foql_sim.robot_description import publish_robot_description
-from nao_foql_sim.scenario import load_scenario
+from nao_foql_sim.scenario import Pose2D, load_scenario
 from nao_foql_sim.simulation import SimConfig, Simulation
 from nao_foql_sim.stop_signals import StopSignals
 from nao_foql_sim.world import MODELS
@@ -45,6 +51,8 @@ STATUS_PERIOD_S = 1.0
 STALL_STEPS = 5
 """The pacer re-bases after falling this many control periods behind (0.1 s of sim time at 50 Hz)."""
 LOG_THROTTLE_S = 10.0
+OBSTACLE_MARKER_NS = 'sim_obstacles'
+OBSTACLE_MARKER_COLOUR = (0.55, 0.25, 0.75, 0.8)
 
 SIM_DEFAULTS, LOCKSTEP_DEFAULTS = SimConfig(), LockstepConfig()
 PARAMETERS = (
@@ -60,6 +68,8 @@ PARAMETERS = (
          'sim seconds without /cmd_vel after which the robot stops (watchdog)', low=0.0, high=10.0),
     Spec('gui', SIM_DEFAULTS.gui, 'open the pybullet window (needs a display)'),
     Spec('model', SIM_DEFAULTS.model, f'robot model: {" | ".join(MODELS)}'),
+    Spec('obstacle_clock', SIM_DEFAULTS.obstacle_clock,
+         "when the moving obstacles' clock starts: first_motion (the robot's first step) | sim_start"),
     Spec('lockstep', LOCKSTEP_DEFAULTS.lockstep,
          'hold /clock to at most command_lead_s beyond the last /cmd_vel; false = free-running', runtime=True),
     Spec('command_lead_s', LOCKSTEP_DEFAULTS.command_lead_s,
@@ -85,7 +95,7 @@ def settings_from(values: dict) -> SimSettings:
     q = values['motion_noise_q']
     sim = SimConfig(control_rate_hz=values['control_rate_hz'], motion_noise_q=None if q < 0.0 else q,
                     command_timeout_s=values['command_timeout_s'], seed=values['seed'], gui=values['gui'],
-                    model=values['model'])
+                    model=values['model'], obstacle_clock=values['obstacle_clock'])
     factor = values['real_time_factor']
     if not (math.isfinite(factor) and factor >= 0.0):
         raise ValueError(f'real_time_factor must be a number >= 0 (0: as fast as possible), got {factor!r}')
@@ -145,6 +155,7 @@ class SimNode(Node):
         self.joint_publisher = self.create_publisher(JointState, '/joint_states', 10)
         self.status_publisher = self.create_publisher(SimStatus, '/sim/status', 10)
         self.description_publisher = publish_robot_description(self)
+        self.obstacles_publisher = self.create_publisher(MarkerArray, '/sim/obstacles', 10)
         self.create_subscription(Twist, '/cmd_vel', self.on_cmd_vel, 10)
         self.create_service(Trigger, '/sim/reset', self.on_reset)
         if self.config.gui:
@@ -273,6 +284,7 @@ class SimNode(Node):
         if ranges is not None:
             self.scan_publisher.publish(self.scan_message(ranges, stamp))
             self.joint_publisher.publish(self.joint_message(stamp))
+            self.obstacles_publisher.publish(self.obstacles_message(stamp))
 
     def scan_message(self, ranges, stamp):
         laser = self.config.laser
@@ -285,6 +297,32 @@ class SimNode(Node):
         msg.range_min, msg.range_max = laser.range_min, laser.range_max
         msg.ranges = ranges.astype(np.float32).tolist()
         return msg
+
+    def obstacles_message(self, stamp):
+        """The moving obstacles now, in `map` (the same frame and transformation as /sim/ground_truth)."""
+        markers = MarkerArray()
+        for state in self.sim.moving_obstacles():
+            obstacle = state.obstacle
+            x, y, yaw = self.map_pose(Pose2D(state.x, state.y, obstacle.yaw))
+            marker = Marker()
+            marker.header.stamp = stamp
+            marker.header.frame_id = 'map'
+            marker.ns = OBSTACLE_MARKER_NS
+            marker.id = state.index
+            marker.action = Marker.ADD
+            marker.pose.position.x, marker.pose.position.y = float(x), float(y)
+            marker.pose.position.z = obstacle.height / 2.0
+            marker.pose.orientation.z, marker.pose.orientation.w = math.sin(yaw / 2.0), math.cos(yaw / 2.0)
+            if obstacle.shape == 'cylinder':
+                marker.type = Marker.CYLINDER
+                marker.scale.x = marker.scale.y = 2.0 * obstacle.radius
+                marker.scale.z = obstacle.height
+            else:
+                marker.type = Marker.CUBE
+                marker.scale.x, marker.scale.y, marker.scale.z = (float(v) for v in obstacle.size)
+            marker.color.r, marker.color.g, marker.color.b, marker.color.a = OBSTACLE_MARKER_COLOUR
+            markers.markers.append(marker)
+        return markers
 
     def joint_message(self, stamp):
         msg = JointState()
@@ -301,6 +339,8 @@ class SimNode(Node):
         wall = time.monotonic() - self._wall_start
         msg.real_time_factor = status.sim_time / wall if wall > 0 else 0.0
         msg.collisions = status.collisions
+        msg.collisions_hit_standing = status.collisions_hit_standing
+        msg.obstacle_clock_start = status.obstacle_clock_start
         msg.min_clearance = status.min_clearance
         msg.commanded = status.sim_time - self._last_command_time <= self.config.command_timeout_s
         return msg

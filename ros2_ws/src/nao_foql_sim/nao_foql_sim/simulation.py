@@ -2,13 +2,27 @@
 
 One `step()` advances one control period (1/control_rate_hz, default 20 ms):
 the watchdog, the walker (true pose with the paper's noise, odometry without),
-the gait, the pybullet pose, the collision check; every scan period (0.1 s at
-10 Hz) the step also returns a laser scan taken at the new pose. Nothing here
+the gait, the pybullet pose, the moving obstacles placed at the new sim time
+(motion.py, kinematic), the collision check (by kind, collisions.py); every
+scan period (0.1 s at 10 Hz) the step also returns a laser scan taken at the
+new pose, moving obstacles where they are at that sim time.
+
+The moving obstacles run on their own clock, in sim time: it starts at the
+beginning of the first control step in which the robot walks (obstacle_clock
+'first_motion', the default), or at sim time 0 ('sim_start'). Before it
+starts they stand at their waypoint 0. The bringup's start-up (node imports,
+numba compiles, discovery) takes a varying amount of sim time before the goal
+is given (60 s measured on this machine at factor 0, the clock running at
+real time while no command comes), so a person "timed to meet the robot" can
+only be timed from the robot's first step. A reset re-arms the clock (the
+obstacles go back to waypoint 0 and wait for the next first step), so a run
+after a reset repeats the first one. Nothing here
 reads a wall clock, so a run is fully determined by the scenario, the config
 (its seed included) and the commands; pacing.py holds the node's steps to
 wall time and to the commands.
 """
 from dataclasses import dataclass, field
+import math
 from math import isfinite
 import time
 from typing import NamedTuple
@@ -20,6 +34,9 @@ from nao_foql_sim.laser import HeadLaser, LaserSpec
 from nao_foql_sim.robot_model import JOINT_NAMES, base_to_laser
 from nao_foql_sim.walker import PlanarState, Walker, WalkLimits
 from nao_foql_sim.world import MODELS, World
+
+
+OBSTACLE_CLOCKS = ('first_motion', 'sim_start')
 
 
 @dataclass(frozen=True)
@@ -36,6 +53,7 @@ class SimConfig:
     gui: bool = False
     model: str = 'primitive'
     ray_threads: int = 1
+    obstacle_clock: str = 'first_motion'   # or 'sim_start': when the moving obstacles' clock starts
 
     def __post_init__(self):
         if not (isfinite(self.control_rate_hz) and self.control_rate_hz > 0.0):
@@ -46,6 +64,8 @@ class SimConfig:
                              f'({self.laser.rate_hz!r} Hz), got {self.control_rate_hz!r}')
         if self.motion_noise_q is not None and not (isfinite(self.motion_noise_q) and self.motion_noise_q >= 0.0):
             raise ValueError(f'motion_noise_q must be None or a finite number >= 0, got {self.motion_noise_q!r}')
+        if self.obstacle_clock not in OBSTACLE_CLOCKS:
+            raise ValueError(f'obstacle_clock must be one of {OBSTACLE_CLOCKS}, got {self.obstacle_clock!r}')
         if self.model not in MODELS:
             raise ValueError(f'model must be one of {MODELS}, got {self.model!r}')
         if not isinstance(self.seed, int) or self.seed < 0:
@@ -64,9 +84,21 @@ class SimConfig:
 
 class SimStatus(NamedTuple):
     sim_time: float
-    collisions: int
+    collisions: int           # contacts the robot moved into (collisions.ROBOT_MOVING)
     min_clearance: float      # m, smallest robot-obstacle surface distance so far; inf: none within 1 m
     touching: int             # obstacles in contact now
+    collisions_hit_standing: int = 0   # a moving obstacle into the robot standing still (collisions.HIT_STANDING)
+    obstacle_clock_start: float = math.nan   # sim time at which the moving obstacles' clock started; NaN: not yet
+
+
+class ObstacleState(NamedTuple):
+    """A moving obstacle's true state at the current sim time, world (scenario) frame."""
+    index: int                # its index in scenario.obstacles
+    obstacle: object          # the scenario.Obstacle (shape and size)
+    x: float
+    y: float
+    vx: float
+    vy: float
 
 
 class Simulation:
@@ -95,8 +127,10 @@ class Simulation:
         self.laser = HeadLaser(self.world.client, self.config.laser, np.random.default_rng(laser_seed),
                                self.config.ray_threads)
         self.collision_monitor.reset()
+        self._obstacle_epoch = 0.0 if self.config.obstacle_clock == 'sim_start' else None
         self._pose_robot()
-        self.collision_monitor.update()
+        self.world.move_obstacles(self.obstacle_time)
+        self.collision_monitor.update(self.walker.ground_truth()[3:], self._moving_velocities())
 
     @property
     def dt(self) -> float:
@@ -108,8 +142,23 @@ class Simulation:
         return self._step_count * self.config.control_period
 
     @property
+    def obstacle_time(self) -> float:
+        """Seconds on the moving obstacles' clock (the t of motion.py and of the scenario geometry helpers):
+        sim time since the clock started, 0 before it."""
+        return 0.0 if self._obstacle_epoch is None else self.sim_time - self._obstacle_epoch
+
+    @property
+    def obstacle_clock_start(self) -> float:
+        """Sim time at which the moving obstacles' clock started; NaN while it has not."""
+        return math.nan if self._obstacle_epoch is None else self._obstacle_epoch
+
+    @property
     def collisions(self) -> int:
         return self.collision_monitor.count
+
+    @property
+    def collisions_hit_standing(self) -> int:
+        return self.collision_monitor.hit_standing_count
 
     @property
     def min_clearance(self) -> float:
@@ -126,24 +175,45 @@ class Simulation:
     def step(self) -> np.ndarray | None:
         """Advance one control period; return the scan taken at its end when one is due, else None."""
         self.walker.advance(self.sim_time, self.dt)
+        if self._obstacle_epoch is None and any(self.walker.odometry()[3:]):
+            self._obstacle_epoch = self.sim_time   # the robot's first step starts the obstacles' clock
         self._step_count += 1
         self._pose_robot()
-        self.collision_monitor.update()
+        self.world.move_obstacles(self.obstacle_time)
+        self.collision_monitor.update(self.walker.ground_truth()[3:], self._moving_velocities())
         if self._step_count % self.config.steps_per_scan == 0:
             return self.scan()
         return None
+
+    def _moving_velocities(self) -> dict:
+        """{pybullet body id: (vx, vy)} of the moving obstacles at the current sim time."""
+        t = self.obstacle_time
+        return {body: tuple(obstacle.motion.velocity(t)) for body, obstacle in self.world.moving}
+
+    def moving_obstacles(self) -> list[ObstacleState]:
+        """True states of the moving obstacles at the current sim time (world frame). Evaluation and viewers only."""
+        t = self.obstacle_time
+        states = []
+        for index, obstacle in enumerate(self.scenario.obstacles):
+            if obstacle.moving:
+                (x, y), (vx, vy) = obstacle.motion.position(t), obstacle.motion.velocity(t)
+                states.append(ObstacleState(index, obstacle, float(x), float(y), float(vx), float(vy)))
+        return states
 
     def _pose_robot(self) -> None:
         truth = self.walker.ground_truth()
         self.world.set_robot_state(truth.x, truth.y, truth.yaw, self.walker.joint_positions())
 
-    def scan(self) -> np.ndarray:
-        """Ranges of one scan from the true laser pose now (beam order of config.laser)."""
+    def scan_origin(self) -> tuple[float, float, float]:
+        """The true laser position (world frame) now."""
         truth = self.walker.ground_truth()
         c, s = np.cos(truth.yaw), np.sin(truth.yaw)
         ox, oy, oz = self.laser_offset
-        origin = (truth.x + c * ox - s * oy, truth.y + s * ox + c * oy, oz)
-        return self.laser.scan(origin, truth.yaw)
+        return (truth.x + c * ox - s * oy, truth.y + s * ox + c * oy, oz)
+
+    def scan(self) -> np.ndarray:
+        """Ranges of one scan from the true laser pose now (beam order of config.laser)."""
+        return self.laser.scan(self.scan_origin(), self.walker.ground_truth().yaw)
 
     def odometry(self) -> PlanarState:
         """What the robot believes: pose in `odom` (origin = start pose), commanded body velocity."""
@@ -158,12 +228,14 @@ class Simulation:
         return self.walker.joint_positions()
 
     def status(self) -> SimStatus:
-        return SimStatus(self.sim_time, self.collisions, self.min_clearance, len(self.collision_monitor.touching))
+        return SimStatus(self.sim_time, self.collisions, self.min_clearance, len(self.collision_monitor.touching),
+                         self.collisions_hit_standing, self.obstacle_clock_start)
 
     def reset(self) -> None:
         """Back to the start pose with zero odometry, a fresh noise stream from the seed and no collisions.
 
-        Sim time keeps running so that /clock never goes backwards.
+        Sim time keeps running so that /clock never goes backwards; the moving obstacles' clock is re-armed
+        (back to waypoint 0 until the robot's next first step; with obstacle_clock 'sim_start' they run on).
         """
         self._start_run()
 
