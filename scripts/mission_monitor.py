@@ -26,6 +26,7 @@ from nao_foql_msgs.msg import (GoalStatus, LandmarkArray, LearningStats, Obstacl
 from nav_msgs.msg import Odometry, Path
 
 from nao_foql_planner.qos import GOAL_STATUS_QOS, LATCHED
+from nao_foql_sim.motion import clock_time
 
 SAFE_DISTANCE_M = 0.3
 GOAL_TOLERANCE_M = 0.15
@@ -280,8 +281,11 @@ class MissionMonitor:
     def min_clearance(self):
         if not self.true_path:
             return None
-        points = self.map_to_world(np.array(self.true_path)[:, 1:3])
-        return float(np.min(self.scenario.clearance(points)))
+        truth = np.array(self.true_path)
+        points = self.map_to_world(truth[:, 1:3])
+        # Moving obstacles where they were when each true pose was taken (the simulator's obstacle clock).
+        clock_start = self.status.obstacle_clock_start if self.status is not None else math.nan
+        return float(np.min(self.scenario.clearance(points, t=clock_time(truth[:, 0], clock_start))))
 
     def walked_length(self):
         """Length of the true path from the goal's acceptance to its arrival (or the last pose) [m], sampled
@@ -323,6 +327,7 @@ class MissionMonitor:
             'unreachable_reason': self.unreachable_reason,
             'goal_rejections': self.goal_rejections,
             'collisions': int(self.status.collisions) if self.status is not None else None,
+            'collisions_hit_standing': int(self.status.collisions_hit_standing) if self.status is not None else None,
             'min_clearance_m': self.min_clearance(),
             'sim_time_s': float(self.status.sim_time) if self.status is not None else None,
             'goal_accepted_s': self.goal_in_force_stamp,  # sim time of the planner's acceptance (its stamp)

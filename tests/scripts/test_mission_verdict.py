@@ -1,6 +1,8 @@
 """bringup's verdict (scripts/mission_monitor.py): truth over belief, at its tolerances."""
 import math
 
+import numpy as np
+
 import pytest
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nao_foql_msgs.msg import GoalStatus, SimStatus, TrackingError
@@ -209,3 +211,23 @@ def test_the_walked_length_is_the_true_path_per_footstep_without_the_motion_nois
         t = 1.0 + 0.02 * k
         mission.truth(0.1 * (t - 1.0), 0.002 * (-1) ** k, t)
     assert mission.monitor.walked_length() == pytest.approx(1.0, abs=0.01)
+
+
+def test_the_clearance_is_to_moving_obstacles_where_they_were_when_the_pose_was_taken():
+    """person_crossing: the truth clearance uses the obstacles' clock (SimStatus.obstacle_clock_start)."""
+    from nao_foql_sim.scenario import load_scenario as load
+    mission = Mission()
+    mission.monitor = MissionMonitor(mission.node, load('person_crossing'))
+    scenario = mission.monitor.scenario
+    moving = next(o for o in scenario.obstacles if o.motion is not None)
+    start = np.array(moving.motion.waypoints[0])
+    # A pose right beside the walker's first waypoint: at obstacle time 0 it is 0.05 m from its surface; 2 s
+    # after its start delay the walker is 0.6 m further on.
+    beside = start + np.array([moving.radius + 0.05, 0.0])
+    status = SimStatus(collisions=0, collisions_hit_standing=0, sim_time=200.0, obstacle_clock_start=10.0)
+    mission.send('/sim/status', status)
+    mission.truth(*mission.monitor.world_to_map(beside[None])[0], 10.0)
+    assert mission.monitor.min_clearance() == pytest.approx(0.05, abs=1e-6)
+    mission.monitor.true_path[:] = []
+    mission.truth(*mission.monitor.world_to_map(beside[None])[0], 10.0 + moving.motion.start_delay + 2.0)
+    assert mission.monitor.min_clearance() > 0.05 + 0.3
