@@ -16,6 +16,7 @@ that stays more than LOST_TOLERANCE_M from the truth for LOST_DURATION_S, ends
 the run as a belief/truth disagreement. On a real robot there is no ground
 truth: the verdict is the robot's belief, and the summary says so.
 """
+import dataclasses
 import math
 import time
 
@@ -24,6 +25,7 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nao_foql_msgs.msg import (GoalStatus, LandmarkArray, LearningStats, ObstacleAlert, SafetyStatus, SimStatus,
                                TrackingError)
 from nav_msgs.msg import Odometry, Path
+from visualization_msgs.msg import MarkerArray
 
 from nao_foql_planner.qos import GOAL_STATUS_QOS, LATCHED
 from nao_foql_sim.motion import clock_time
@@ -75,6 +77,7 @@ class MissionMonitor:
         self.alerts = []
         self.plans = []
         self.landmarks = None
+        self.obstacle_tracks = {}  # moving obstacle id -> [(t, x, y, radius)] in map, from /sim/obstacles
         self.status = None
         self.alert_to_path_ms = []   # wall time from an alert's publication to receiving the path it caused
         self._alerts_published = {}  # alert stamp (ns) -> its source timestamp (ns, system clock)
@@ -91,6 +94,7 @@ class MissionMonitor:
         node.create_subscription(PoseStamped, '/foql/goal', self._on_goal, LATCHED)
         node.create_subscription(GoalStatus, '/foql/goal_status', self._on_goal_status, GOAL_STATUS_QOS)
         node.create_subscription(SafetyStatus, '/safety_stop/state', self._on_safety, 10)
+        node.create_subscription(MarkerArray, '/sim/obstacles', self._on_obstacles, 10)
 
     def world_to_map(self, xy):
         """Scenario (world) coordinates -> map frame, whose origin is the start pose."""
@@ -128,6 +132,14 @@ class MissionMonitor:
                 self._lost_since = sample[0]
             elif sample[0] - self._lost_since >= LOST_DURATION_S:
                 self.lost = (sample[0], error)
+
+    def _on_obstacles(self, msg):
+        """The moving obstacles' true poses (evaluation only, as /sim/ground_truth), for the report's tracks."""
+        for marker in msg.markers:
+            if marker.header.frame_id == 'map':
+                self.obstacle_tracks.setdefault(marker.id, []).append(
+                    (stamp_s(marker.header), marker.pose.position.x, marker.pose.position.y,
+                     max(marker.scale.x, marker.scale.y) / 2.0))
 
     def _on_goal(self, msg):
         goal = np.array([msg.pose.position.x, msg.pose.position.y])
@@ -359,7 +371,10 @@ class MissionMonitor:
         lo = np.minimum(outline.min(axis=0), [0.0, 0.0]) - 0.6
         hi = np.maximum(outline.max(axis=0), self.goal) + 0.6
         grid_x, grid_y = np.meshgrid(np.linspace(lo[0], hi[0], 300), np.linspace(lo[1], hi[1], 200))
-        clearance = self.scenario.clearance(self.map_to_world(np.column_stack([grid_x.ravel(), grid_y.ravel()])))
+        # The static room as a danger map; the moving obstacles as their tracks (below).
+        static = dataclasses.replace(self.scenario, obstacles=tuple(o for o in self.scenario.obstacles
+                                                                    if o.motion is None))
+        clearance = static.clearance(self.map_to_world(np.column_stack([grid_x.ravel(), grid_y.ravel()])))
         clearance = clearance.reshape(grid_x.shape)
         axes.contourf(grid_x, grid_y, clearance, levels=[-10, 0], colors=['0.3'])
         axes.contourf(grid_x, grid_y, clearance, levels=[0, SAFE_DISTANCE_M], colors=['#f4b6b6'])
@@ -385,6 +400,14 @@ class MissionMonitor:
         for index, alert in enumerate(self.alerts):
             axes.plot(alert['x'], alert['y'], 'r*', ms=12,
                       label=f'monitor triggered (d_ro={alert["d_ro"]:.2f} m)' if index == 0 else None)
+        for index, track in enumerate(self.obstacle_tracks.values()):
+            track = np.array(track)
+            age = (track[:, 0] - track[0, 0]) / max(track[-1, 0] - track[0, 0], 1e-9)
+            colours = np.zeros((len(track), 4))
+            colours[:, 0], colours[:, 3] = 0.85, 0.08 + 0.6 * age  # faded by time: the oldest faintest
+            axes.scatter(track[:, 1], track[:, 2], s=6, c=colours, lw=0,
+                         label='moving obstacle (faded by time)' if index == 0 else None)
+            axes.add_patch(plt.Circle(track[-1, 1:3], track[-1, 3], color=(0.85, 0.0, 0.0, 0.7)))
         axes.plot(0.0, 0.0, 'ko', label='start')
         for index, stop in enumerate(self.safety_stops):
             axes.plot(stop['x'], stop['y'], 'ms', ms=8, fillstyle='none',

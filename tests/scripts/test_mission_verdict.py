@@ -231,3 +231,27 @@ def test_the_clearance_is_to_moving_obstacles_where_they_were_when_the_pose_was_
     mission.monitor.true_path[:] = []
     mission.truth(*mission.monitor.world_to_map(beside[None])[0], 10.0 + moving.motion.start_delay + 2.0)
     assert mission.monitor.min_clearance() > 0.05 + 0.3
+
+
+def test_the_report_draws_moving_obstacle_tracks_from_sim_obstacles(tmp_path):
+    from visualization_msgs.msg import Marker, MarkerArray
+    from nao_foql_sim.scenario import load_scenario as load
+    mission = Mission()
+    mission.monitor = MissionMonitor(mission.node, load('person_crossing'))
+    for k in range(30):
+        t = 1.0 + 0.1 * k
+        marker = stamped(Marker(), t)
+        marker.header.frame_id = 'map'
+        marker.id = 3
+        marker.pose.position.x, marker.pose.position.y = 1.5, -1.0 + 0.03 * k
+        marker.scale.x = marker.scale.y = 0.5
+        mission.send('/sim/obstacles', MarkerArray(markers=[marker]))
+        mission.truth(0.1 * k, 0.0, t)
+    other_frame = stamped(Marker(), 5.0)
+    other_frame.header.frame_id = 'odom'
+    mission.send('/sim/obstacles', MarkerArray(markers=[other_frame]))  # not the frame of the truth: not drawn
+    track = mission.monitor.obstacle_tracks[3]
+    assert len(mission.monitor.obstacle_tracks) == 1 and len(track) == 30
+    assert track[-1][1:] == pytest.approx((1.5, -1.0 + 0.03 * 29, 0.25))
+    mission.monitor.render_report(tmp_path / 'report.png')
+    assert (tmp_path / 'report.png').stat().st_size > 10_000
