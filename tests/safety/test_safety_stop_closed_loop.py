@@ -87,3 +87,49 @@ def test_walking_into_a_wall_stops_at_least_stop_distance_from_it(ros_graph, tmp
     assert closest >= STOP_DISTANCE
     assert distances[-1] <= STOP_DISTANCE + WALK * 0.3 + 0.02    # stopped by the zone, not long before it
     assert states[-1].stopped and states[-1].reason == 'obstacle'
+
+
+@pytest.mark.slow
+def test_a_body_crossing_in_front_of_a_walking_robot_stops_it_and_the_way_clear_releases_it(ros_graph, tmp_path):
+    """Issue 12: a 0.15 m-radius body crosses the course 0.8 m ahead at 0.3 m/s (the simulator moves it from
+    the robot's first step). The robot walking at 0.16 m/s is stopped for an obstacle, released once the body
+    has passed, and walks on; it never moves into the body."""
+    scenario = tmp_path / 'crossing.yaml'
+    scenario.write_text(yaml.safe_dump({
+        'name': 'crossing', 'start': {'x': 0.0, 'y': 0.0, 'yaw': 0.0}, 'goal': {'x': 2.0, 'y': 0.0},
+        'obstacles': [{'shape': 'cylinder', 'radius': 0.15, 'height': 0.8, 'landmark': False,
+                       'motion': {'waypoints': [[0.8, -1.0], [0.8, 3.0]], 'speed': 0.3, 'mode': 'pingpong',
+                                  'start_delay': 0.0}}],
+        'landmarks': [], 'motion_noise_q': 0.0}))
+    ros_graph.start_module('nao_sim', 'nao_foql_sim.sim_node', '--ros-args', '--params-file', str(SIM_PARAMS),
+                           '-p', f'scenario:={scenario}', '-p', 'real_time_factor:=0.0')
+    ros_graph.start_module('safety_stop', 'nao_safety.safety_stop_node', '--ros-args', '--params-file',
+                           str(SAFETY_PARAMS), '-p', 'use_sim_time:=true')
+    node = ros_graph.node
+    controller = node.create_publisher(Twist, '/cmd_vel_nav', 10)
+    command = Twist()
+    command.linear.x = WALK
+    next_command, sim_time, xs = [0.0], [0.0], []
+
+    def on_clock(msg):
+        sim_time[0] = seconds(msg.clock)
+        if sim_time[0] >= next_command[0]:
+            controller.publish(command)
+            next_command[0] = sim_time[0] + COMMAND_PERIOD - 1e-6
+
+    node.create_subscription(Clock, '/clock', on_clock, 10)
+    node.create_subscription(Odometry, '/sim/ground_truth', lambda m: xs.append(m.pose.pose.position.x), 10)
+    states = ros_graph.subscribe('/safety_stop/state', SafetyStatus)
+    from nao_foql_msgs.msg import SimStatus
+    statuses = ros_graph.subscribe('/sim/status', SimStatus)
+    ros_graph.spin_until(lambda: controller.get_subscription_count() > 0, 30.0, 'safety_stop on /cmd_vel_nav')
+    ros_graph.wait_for_subscriber('/cmd_vel', 30.0)
+    ros_graph.spin_until(lambda: any(s.stopped and s.reason == 'obstacle' for s in states), 120.0,
+                         'the stop as the body crosses in front')
+    stopped = next(k for k, s in enumerate(states) if s.stopped and s.reason == 'obstacle')
+    ros_graph.spin_until(lambda: any(not s.stopped for s in states[stopped:]), 120.0,
+                         'the release once the body has passed')
+    at_release = xs[-1]
+    ros_graph.spin_until(lambda: xs[-1] > at_release + 0.1, 60.0, 'walking on after the release')
+    ros_graph.spin_until(lambda: statuses, 10.0, '/sim/status')
+    assert statuses[-1].collisions == 0  # the robot never moved into the body (it may have been brushed standing)
