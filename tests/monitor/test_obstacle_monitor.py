@@ -169,6 +169,7 @@ def test_following_the_path_a_new_obstacle_triggers_at_the_trigger_distance(dist
     assert robot.decide() is not None
     robot.monitor.path_received([(0.0, 0.1 * k) for k in range(15)])
     robot.map.add([[0.0, -distance]] * 3)   # new, to the right, off the path
+    robot.t += 1.0                          # past min_replan_interval_s since the first alert
     assert (robot.decide(goal=(3.0, -3.0)) is not None) is triggers
 
 
@@ -223,6 +224,7 @@ def test_map_points_close_to_the_rest_of_the_path_ask_for_a_new_plan():
     path = [(0.1, 0.1 * k) for k in range(5)] + [(0.1 * k, 0.4) for k in range(1, 15)] + [(1.4, 0.3), (1.4, 0.2)]
     robot.monitor.path_received(path)
     pose = (0.8, 0.4, 0.0)
+    robot.t += 1.0                                          # past min_replan_interval_s since the first alert
     assert robot.scan([(1.4, -0.15, 0.05)], pose) is None  # surface 0.30 m from the last waypoint
     alert = robot.scan([(1.4, -0.05, 0.05)], pose)         # surface 0.20 m from it: the path is unsafe
     assert alert is not None and 'rest of the path' in alert.reason
@@ -235,9 +237,25 @@ def test_an_obstacle_beside_the_middle_of_a_long_smoothed_segment_asks_for_a_new
     robot.scan([(0.5, 0.0, 0.05)], (0.11, 0.0, 0.0))
     robot.monitor.path_received([(0.1, 0.0), (0.1, 0.4), (2.0, 0.4)])
     pose = (0.3, 0.4, 0.0)
+    robot.t += 1.0                                          # past min_replan_interval_s since the first alert
     assert robot.scan([(1.05, 0.05, 0.05)], pose) is None   # surface 0.30 m from the segment: kept
     alert = robot.scan([(1.05, 0.15, 0.05)], pose)          # 0.20 m from it, 0.95 m from either end
     assert alert is not None and 'rest of the path' in alert.reason
+
+
+@pytest.mark.parametrize('after, raised', [(0.49, False), (0.5, True)])
+def test_replans_are_capped_at_one_per_min_replan_interval(after, raised):
+    """A path invalidated at once (a body walking across it) asks for a new plan no sooner than
+    min_replan_interval_s (0.5 s) after the last alert; the deferral is said, the state is kept."""
+    robot = exact([[0.1, 0.0]] * 5)
+    first = robot.decide(t=10.0)
+    assert first is not None
+    robot.monitor.path_received([(0.0, 0.0), (0.0, 1.0)])
+    robot.map.add([[0.15, 0.5]] * 3)            # new points 0.15 m from the path
+    assert robot.decide(pose=(0.0, 0.0, math.pi / 2), goal=(0.0, 1.0), t=10.0 + after) is not None or not raised
+    if not raised:
+        assert robot.monitor.deferred and 'min_replan_interval_s' in robot.monitor.deferred
+        assert robot.monitor.state == 'following'
 
 
 def test_the_path_already_walked_is_not_validated():

@@ -59,13 +59,14 @@ class MonitorConfig:
     path_clearance: float = 0.30     # map points closer than this to the rest of the path invalidate it [m]
     path_end_tolerance: float = 0.15  # the path is finished when the robot is this close to its end [m]
     plan_timeout_s: float = 10.0     # an alert unanswered this long is raised again [s]
+    min_replan_interval_s: float = 0.5  # a new alert (a replan) waits this long after the last one [s]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
     laser_y: float = 0.0
     laser_yaw: float = 0.0
 
     def __post_init__(self):
         for name in ('trigger_distance', 'safe_distance', 'perception_radius', 'same_obstacle_radius',
-                     'path_clearance', 'path_end_tolerance', 'plan_timeout_s'):
+                     'path_clearance', 'path_end_tolerance', 'plan_timeout_s', 'min_replan_interval_s'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
                                                                                      and value > 0.0):
@@ -108,13 +109,15 @@ class ObstacleMonitor:
         self.map = local_map
         self.state = WALKING
         self._path = np.empty((0, 2))
-        self._alert_time = None
+        self._alert_time = None     # the alert awaiting its plan
+        self._last_alert_t = None   # the last alert raised for the goal in force (the replan cap)
+        self.deferred = None        # why the last update raised no alert although it would have (replan cap)
 
     def new_goal(self):
         """A new goal is in force: forget the plan, the alert awaited and which obstacles were known."""
         self.state = WALKING
         self._path = np.empty((0, 2))
-        self._alert_time = None
+        self._alert_time = self._last_alert_t = None
         self.map.clear_reported()
 
     def hold(self):
@@ -153,6 +156,7 @@ class ObstacleMonitor:
     def update(self, pose, goal_xy, t):
         """An Alert if the map (already updated with the scan taken at t) must trigger at pose (x, y, yaw)."""
         config = self.config
+        self.deferred = None
         if not np.all(np.isfinite(pose)):
             raise ValueError(f'pose must be finite, got {pose!r}')
         if self.state == HOLDING:
@@ -175,6 +179,13 @@ class ObstacleMonitor:
         blocking = self._path_violations(np.asarray(pose[:2], dtype=float)) if self.state == FOLLOWING else 0
         if max(close, blocking) < config.min_beams:
             return None
+        if (self.state == FOLLOWING and self._last_alert_t is not None
+                and 0.0 <= t - self._last_alert_t < config.min_replan_interval_s):
+            # Moving obstacles can invalidate every fresh plan: at most one replan per interval, and the
+            # safety stop guards the robot meanwhile.
+            self.deferred = (f'a new alert {t - self._last_alert_t:.2f} s after the last one waits for '
+                             f'min_replan_interval_s = {config.min_replan_interval_s:g} s')
+            return None
         if self.state == FOLLOWING:
             ahead_reason = f'{close} new obstacle points ahead within {config.trigger_distance:g} m'
         else:
@@ -183,7 +194,7 @@ class ObstacleMonitor:
         reason = (ahead_reason if close >= config.min_beams else
                   f'{blocking} obstacle points within {config.path_clearance:g} m of the rest of the path')
         self.map.mark_reported(pose[:2], config.perception_radius)
-        self.state, self._path, self._alert_time = AWAITING_PLAN, np.empty((0, 2)), t
+        self.state, self._path, self._alert_time, self._last_alert_t = AWAITING_PLAN, np.empty((0, 2)), t, t
         return Alert(d_ro=float(distances[ahead].min()) if ahead.any() else float(distances.min()),
                      beams_in_range=max(close, blocking), obstacle_points=points_map, reason=reason)
 

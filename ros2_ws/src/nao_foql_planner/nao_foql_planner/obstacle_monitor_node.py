@@ -90,6 +90,9 @@ def _specs():
                         'end [m]', runtime=True, low=0.001, high=5.0),
         parameters.Spec('plan_timeout_s', monitor.plan_timeout_s, 'an alert unanswered this long is raised again '
                         '[s]', runtime=True, low=0.1, high=600.0),
+        parameters.Spec('min_replan_interval_s', monitor.min_replan_interval_s, 'a new alert (a replan) waits '
+                        'this long after the last one: at most 1 / this replans per second [s]', runtime=True,
+                        low=0.01, high=60.0),
         parameters.Spec('pose_timeout', 0.5, 'a scan whose pose has not come within this is dropped [s]',
                         runtime=True, low=0.001, high=60.0),
         parameters.Spec('map_publish_rate_hz', 2.0, 'rate of /foql/local_map [Hz]', low=0.01, high=50.0),
@@ -258,6 +261,8 @@ class ObstacleMonitorNode(Node):
         # goal this node has not received yet (as fast as possible, /foql/goal once reached it 0.4 s after
         # the controller, 0.3 m of walking), so the monitor never waits for it to watch the way.
         alert = self.monitor.update(pose, self.goal, stamp.nanoseconds * 1e-9)
+        if self.monitor.deferred:
+            self.get_logger().info(self.monitor.deferred, throttle_duration_sec=2.0)
         if alert is not None:
             self.publish_alert(alert, msg.header.stamp, pose)
         self.checked_publisher.publish(Header(stamp=msg.header.stamp, frame_id='map'))
