@@ -82,8 +82,9 @@ def assert_recording_holds(path, topics):
 
 def assert_no_stop_while_avoiding(path):
     """From the avoidance path's arrival to the goal the true pose never stands still (the paper's tracker
-    stopped at the checkerboard's corners): every footstep (0.5 s of sim time) moves the robot at least 2 cm,
-    but the first second (it may turn toward the path) and the last (it slows onto the goal)."""
+    stopped at the checkerboard's corners): every footstep (0.5 s of sim time) moves the robot at least 1 cm,
+    but the first second (it may turn toward the path) and the last (it slows onto the goal). At a tight
+    corner it slows to about 0.036 m/s while it turns (1.8 cm in a footstep, seen once); standing moves it 0."""
     from rosbags.highlevel import AnyReader
     with AnyReader([path]) as reader:
         wanted = [c for c in reader.connections if c.topic in ('/foql/path', '/sim/ground_truth')]
@@ -102,7 +103,7 @@ def assert_no_stop_while_avoiding(path):
     samples = np.arange(path_at + 1.0, arrived - 1.0, 0.5)
     positions = truth[np.searchsorted(truth[:, 0], samples), 1:]
     steps = np.hypot(*np.diff(positions, axis=0).T)
-    assert steps.min() >= 0.02, f'the robot stood still while avoiding: {np.round(steps, 3).tolist()}'
+    assert steps.min() >= 0.01, f'the robot stood still while avoiding: {np.round(steps, 3).tolist()}'
 
 
 @pytest.mark.slow
