@@ -205,9 +205,9 @@ def summarise(runs, limits, totals_variant=DEFAULT_VARIANT):
     return result
 
 
-def summarise_file(path):
-    """summarise() of a --runs file (JSON lines), with the ratios computed afresh from each scenario's limit."""
-    runs = [json.loads(line) for line in Path(path).read_text().splitlines() if line.strip()]
+def summarise_file(*paths):
+    """summarise() of --runs files (JSON lines), with the ratios computed afresh from each scenario's limit."""
+    runs = [json.loads(line) for path in paths for line in Path(path).read_text().splitlines() if line.strip()]
     limits = {scenario: time_limit_s(load_scenario(scenario)) for scenario in dict.fromkeys(r['scenario'] for r in runs)}
     runs = [with_ratios(run, limits[run['scenario']]) for run in runs]
     variants = list(dict.fromkeys(run.get('variant', DEFAULT_VARIANT) for run in runs))
@@ -231,11 +231,7 @@ def main():
     if args.jobs < 1:
         parser.error('--jobs must be >= 1')
     if args.from_runs:
-        merged = tempfile.NamedTemporaryFile('w', suffix='.jsonl', delete=False)
-        merged.write(''.join(path.read_text() for path in args.from_runs))
-        merged.close()
-        result = summarise_file(merged.name)
-        os.unlink(merged.name)
+        result = summarise_file(*args.from_runs)
         text = json.dumps(result, indent=2)
         if args.json:
             args.json.write_text(text + '\n')

@@ -22,6 +22,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from nao_foql_planner.smoothing import path_length
+
 TOP_FORWARD_SPEED_MPS = 0.16
 MOVES = [(dx, dy) for dx in (-2, -1, 0, 1, 2) for dy in (-2, -1, 0, 1, 2)
          if (dx, dy) != (0, 0) and math.gcd(abs(dx), abs(dy)) == 1]
@@ -79,10 +81,6 @@ def shortest_safe_path(scenario, clearance: float = 0.3, resolution: float = 0.0
     path = np.vstack([start, grid[cells[::-1]], goal])
     tight = np.vstack([start, pull_tight(scenario, path[1:-1], clearance, resolution / 2), goal])
     return tight[np.concatenate(([True], np.hypot(*np.diff(tight, axis=0).T) > 1e-12))]
-
-
-def path_length(path) -> float:
-    return float(np.hypot(*np.diff(np.asarray(path), axis=0).T).sum())
 
 
 def time_limit_s(scenario, clearance: float = 0.3, resolution: float = 0.01):

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from nao_fpi_controller.limits import NAO_WALK_LIMITS
+from nao_foql_planner.smoothing import polyline_distances
 from nao_fpi_controller.tracker import SETTLE_TIMEOUT_S, PathTracker, TrackerConfig
 
 TOP = NAO_WALK_LIMITS.max_forward_mps
@@ -36,13 +37,6 @@ def speeds(commands):
     return np.array([math.hypot(c.vx, c.vy) for c in commands])
 
 
-def distance_to_polyline(points, path):
-    a, b = path[:-1], path[1:]
-    d = b - a
-    t = np.clip(np.einsum('msj,sj->ms', points[:, None, :2] - a, d) / np.einsum('sj,sj->s', d, d), 0, 1)
-    return np.min(np.hypot(*(a + t[..., None] * d - points[:, None, :2]).transpose(2, 0, 1)), axis=1)
-
-
 def test_a_straight_line_is_walked_at_top_speed():
     seconds, poses, commands = walk([[0.0, 0.0], [2.0, 0.0]])
     assert seconds is not None and seconds <= 2.0 / TOP + 1.5  # the last centimetres slow down (approach_time_s)
@@ -58,7 +52,7 @@ def test_a_right_angle_corner_is_turned_without_stopping():
     # Never stops: at the corner it walks sideways at up to 0.06 m/s while it turns.
     assert before_the_end.min() >= NAO_WALK_LIMITS.max_lateral_mps * 0.9
     # It cuts the corner by less than the one-cell direction lookahead, and overshoots outward by little.
-    assert distance_to_polyline(poses, np.array(path)).max() < 0.04
+    assert polyline_distances(poses[:, :2], path).max() < 0.04
 
 
 def walked_length(poses):

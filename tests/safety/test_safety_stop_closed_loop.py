@@ -49,10 +49,10 @@ def seconds(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize('real_time_factor', [1.0, 0.0])
-def test_walking_into_a_wall_stops_at_least_stop_distance_from_it(ros_graph, tmp_path, real_time_factor):
-    scenario = wall_scenario(tmp_path / 'wall_ahead.yaml')
+def walk_forward(ros_graph, scenario, real_time_factor, on_truth):
+    """nao_sim on `scenario` and safety_stop, with the test as the velocity source: WALK forward once per
+    COMMAND_PERIOD of sim time, from the first /clock on. Returns (the latest sim time, as a one-element
+    list, and the /safety_stop/state messages); on_truth gets every /sim/ground_truth."""
     ros_graph.start_module('nao_sim', 'nao_foql_sim.sim_node', '--ros-args', '--params-file', str(SIM_PARAMS),
                            '-p', f'scenario:={scenario}', '-p', f'real_time_factor:={real_time_factor}')
     ros_graph.start_module('safety_stop', 'nao_safety.safety_stop_node', '--ros-args', '--params-file',
@@ -61,8 +61,7 @@ def test_walking_into_a_wall_stops_at_least_stop_distance_from_it(ros_graph, tmp
     controller = node.create_publisher(Twist, '/cmd_vel_nav', 10)
     command = Twist()
     command.linear.x = WALK
-    next_command = [0.0]
-    sim_time = [0.0]
+    next_command, sim_time = [0.0], [0.0]
 
     def on_clock(msg):
         sim_time[0] = seconds(msg.clock)
@@ -70,13 +69,21 @@ def test_walking_into_a_wall_stops_at_least_stop_distance_from_it(ros_graph, tmp
             controller.publish(command)
             next_command[0] = sim_time[0] + COMMAND_PERIOD - 1e-6
 
-    distances = []
     node.create_subscription(Clock, '/clock', on_clock, 10)
-    node.create_subscription(Odometry, '/sim/ground_truth', lambda m: distances.append(
-        distance_to_wall(m.pose.pose.position.x, m.pose.pose.position.y)), 10)
+    node.create_subscription(Odometry, '/sim/ground_truth', on_truth, 10)
     states = ros_graph.subscribe('/safety_stop/state', SafetyStatus)
     ros_graph.spin_until(lambda: controller.get_subscription_count() > 0, 30.0, 'safety_stop on /cmd_vel_nav')
     ros_graph.wait_for_subscriber('/cmd_vel', 30.0)
+    return sim_time, states
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('real_time_factor', [1.0, 0.0])
+def test_walking_into_a_wall_stops_at_least_stop_distance_from_it(ros_graph, tmp_path, real_time_factor):
+    distances = []
+    sim_time, states = walk_forward(ros_graph, wall_scenario(tmp_path / 'wall_ahead.yaml'), real_time_factor,
+                                    lambda m: distances.append(distance_to_wall(m.pose.pose.position.x,
+                                                                                m.pose.pose.position.y)))
 
     ros_graph.spin_until(lambda: any(s.reason == 'obstacle' for s in states), 120.0, 'the safety stop')
     stopped_at = sim_time[0]
@@ -101,29 +108,10 @@ def test_a_body_crossing_in_front_of_a_walking_robot_stops_it_and_the_way_clear_
                        'motion': {'waypoints': [[0.8, -1.0], [0.8, 3.0]], 'speed': 0.3, 'mode': 'pingpong',
                                   'start_delay': 0.0}}],
         'landmarks': [], 'motion_noise_q': 0.0}))
-    ros_graph.start_module('nao_sim', 'nao_foql_sim.sim_node', '--ros-args', '--params-file', str(SIM_PARAMS),
-                           '-p', f'scenario:={scenario}', '-p', 'real_time_factor:=0.0')
-    ros_graph.start_module('safety_stop', 'nao_safety.safety_stop_node', '--ros-args', '--params-file',
-                           str(SAFETY_PARAMS), '-p', 'use_sim_time:=true')
-    node = ros_graph.node
-    controller = node.create_publisher(Twist, '/cmd_vel_nav', 10)
-    command = Twist()
-    command.linear.x = WALK
-    next_command, sim_time, xs = [0.0], [0.0], []
-
-    def on_clock(msg):
-        sim_time[0] = seconds(msg.clock)
-        if sim_time[0] >= next_command[0]:
-            controller.publish(command)
-            next_command[0] = sim_time[0] + COMMAND_PERIOD - 1e-6
-
-    node.create_subscription(Clock, '/clock', on_clock, 10)
-    node.create_subscription(Odometry, '/sim/ground_truth', lambda m: xs.append(m.pose.pose.position.x), 10)
-    states = ros_graph.subscribe('/safety_stop/state', SafetyStatus)
+    xs = []
+    _, states = walk_forward(ros_graph, scenario, 0.0, lambda m: xs.append(m.pose.pose.position.x))
     from nao_foql_msgs.msg import SimStatus
     statuses = ros_graph.subscribe('/sim/status', SimStatus)
-    ros_graph.spin_until(lambda: controller.get_subscription_count() > 0, 30.0, 'safety_stop on /cmd_vel_nav')
-    ros_graph.wait_for_subscriber('/cmd_vel', 30.0)
     ros_graph.spin_until(lambda: any(s.stopped and s.reason == 'obstacle' for s in states), 120.0,
                          'the stop as the body crosses in front')
     stopped = next(k for k, s in enumerate(states) if s.stopped and s.reason == 'obstacle')
