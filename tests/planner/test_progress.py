@@ -88,6 +88,25 @@ def test_getting_closer_resets_the_plan_count():
     assert watch.best_distance == pytest.approx(2.9)
 
 
+def test_a_robot_at_the_goal_is_not_given_up_and_the_budget_runs_again_once_it_is_not():
+    """Found live: a robot standing at the goal after its avoidance path (bringup without --until-goal) was given
+    up 40 s later, its remaining route measured along the path it had finished (0.47 m, not 0)."""
+    watch = watch_at(0.47)
+    for _ in range(3):
+        watch.planned(0.0)
+    for t in range(0, 121):
+        watch.update((2.96, 0.0), 0.47, float(t))
+        watch.at_goal(float(t))
+    assert watch.verdict(120.0) is None
+    assert watch.verdict(160.0) is None          # 40 s after the controller last said it is at the goal
+    assert watch.verdict(160.001) is not None
+    for _ in range(9):
+        watch.planned(0.0)
+    assert watch.verdict(150.0) is None          # the plan count restarted at the goal too
+    watch.planned(0.0)
+    assert '10 plans in a row' in watch.verdict(150.0)
+
+
 @pytest.mark.parametrize('field, value', [('min_improvement_m', 0.0), ('timeout_s', math.nan), ('max_plans', 0),
                                           ('max_plans', 2.5)])
 def test_bad_rules_name_the_field(field, value):

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
-from nao_foql_msgs.msg import GoalStatus, LearningStats, ObstacleAlert
+from nao_foql_msgs.msg import GoalStatus, LearningStats, ObstacleAlert, TrackingError
 from nao_foql_msgs.srv import PlanPath
 from nav_msgs.msg import OccupancyGrid, Path
 from nao_foql_planner.smoothing import path_clearance, path_length
@@ -276,6 +276,31 @@ def test_no_progress_ends_the_mission_as_unreachable(ros_graph):
     planner = Planner(ros_graph, 'progress_timeout_s:=1.5')
     planner.send_goal(2.0, 0.0)
     timer = ros_graph.node.create_timer(0.1, lambda: planner.send_pose(0.0, 0.0))  # a robot that never moves
+    ros_graph.spin_until(lambda: planner.statuses[-1].status == GoalStatus.UNREACHABLE, 20.0, 'UNREACHABLE')
+    ros_graph.node.destroy_timer(timer)
+    assert 'no progress along the route' in planner.statuses[-1].reason
+
+
+def test_a_robot_the_controller_says_is_at_the_goal_is_not_given_up(ros_graph):
+    """Found live: bringup without --until-goal kept the graph up at the goal, and the planner gave the reached
+    goal up 40 s later (no progress along a finished route), so bringup ended with exit 3."""
+    planner = Planner(ros_graph, 'progress_timeout_s:=1.0')
+    planner.send_goal(2.0, 0.0)
+    errors = ros_graph.node.create_publisher(TrackingError, '/fpi/error', 10)
+    ros_graph.spin_until(lambda: errors.get_subscription_count() > 0, 30.0, 'the planner on /fpi/error')
+    at_goal = {'other_goal': False, 'ticks': 0}
+
+    def tick():
+        at_goal['ticks'] += 1
+        planner.send_pose(1.98, 0.0)
+        msg = TrackingError(goal_reached=True)
+        msg.goal.x, msg.goal.y = (5.0, 0.0) if at_goal['other_goal'] else (2.0, 0.0)
+        errors.publish(msg)
+    timer = ros_graph.node.create_timer(0.1, tick)
+    # No UNREACHABLE over 30 claims at 10 Hz, three times the budget.
+    ros_graph.spin_until(lambda: at_goal['ticks'] >= 30, 20.0, '30 poses and tracking errors at the goal')
+    assert all(s.status != GoalStatus.UNREACHABLE for s in planner.statuses)
+    at_goal['other_goal'] = True             # "at a goal", but not the one in force: the budget runs
     ros_graph.spin_until(lambda: planner.statuses[-1].status == GoalStatus.UNREACHABLE, 20.0, 'UNREACHABLE')
     ros_graph.node.destroy_timer(timer)
     assert 'no progress along the route' in planner.statuses[-1].reason

@@ -20,7 +20,9 @@ Honest ends. The goal is declared UNREACHABLE on /foql/goal_status (the
 controller stands, bringup exits 3) when the goal lies in the danger area of
 known obstacles for goal_blocked_timeout_s, when the referee proves that no safe
 path exists on the board, when the learner finds no safe path in
-LEARNER_ATTEMPTS tries, or when the robot makes no progress (progress.py).
+LEARNER_ATTEMPTS tries, or when the robot makes no progress (progress.py). A
+robot that the controller says is at the goal (/fpi/error goal_reached, for the
+goal in force) owes no progress.
 """
 import math
 import sys
@@ -30,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
-from nao_foql_msgs.msg import GoalStatus, LandmarkArray, LearningStats, ObstacleAlert
+from nao_foql_msgs.msg import GoalStatus, LandmarkArray, LearningStats, ObstacleAlert, TrackingError
 from nao_foql_msgs.srv import PlanPath
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
@@ -196,6 +198,7 @@ class FoqlPlannerNode(Node):
         self.create_subscription(PoseStamped, '/slam/map_to_odom', self.on_map_to_odom, 10)
         self.create_subscription(OccupancyGrid, '/foql/local_map', self.on_local_map, LATCHED)
         self.create_subscription(LandmarkArray, '/slam/landmarks', self.on_landmarks, 10)
+        self.create_subscription(TrackingError, '/fpi/error', self.on_tracking, 10)
         self.create_service(PlanPath, '/foql/plan', self.on_plan_request)
         self.create_timer(WATCH_PERIOD_S, self.watch_goal)
         began = time.perf_counter()
@@ -223,6 +226,12 @@ class FoqlPlannerNode(Node):
         self.pose = values
         if self.progress is not None:
             self.progress.update(values[:2], route_remaining(values[:2], self.route, self.goal), self.now_s())
+
+    def on_tracking(self, msg):
+        """The controller at the goal in force: no progress is owed (progress.py)."""
+        if msg.goal_reached and self.progress is not None and self.unreachable is None \
+                and same_goal((msg.goal.x, msg.goal.y), self.goal, self.settings.goals):
+            self.progress.at_goal(self.now_s())
 
     def on_map_to_odom(self, msg):
         pose = msg.pose

@@ -16,6 +16,9 @@ Two measures, because a detour is progress that takes the robot away from the go
   box, a wall's gap off the course) needs a few plans before it brings the
   robot closer; measuring the straight-line distance over time instead gave up
   on such a detour after 40 s.
+While the controller says the robot is at the goal (`at_goal`), both budgets
+start again: a robot that walked its avoidance path to the goal stands there,
+and its route, measured along the finished path, stops shrinking.
 The defaults were chosen against the shipped scenarios (README, "Honest ends").
 """
 import math
@@ -77,6 +80,12 @@ class ProgressWatch:
     def new_route(self, t: float) -> None:
         """A plan gave a new route: its progress is measured from here."""
         self.best_route, self._since, self._excluded = math.inf, t, 0.0
+
+    def at_goal(self, t: float) -> None:
+        """The controller says the robot is at the goal (at t): there is no progress left to make, so both
+        budgets start again from t. A robot standing at the goal is not stuck, however its finished route
+        measures."""
+        self._since, self._excluded, self._plans = t, 0.0, 0
 
     def planned(self, duration: float) -> None:
         """A plan was made, taking `duration` of the clock that update() and verdict() use."""
