@@ -58,6 +58,7 @@ def test_late_retyped_doubly_typed_and_vanished_topics(ros_graph):
     ros_graph.spin_until(lambda: 'has no publisher any more' in log(), 10.0, 'the vanished line')
     assert 'the protocol has no authentication' in log()
     assert 'Traceback' not in log()
+    assert 'Error' not in log()      # the SDK's callbacks raise into its own log (on_unsubscribe was missing)
     client.close()
     assert node.stop() == 0
 

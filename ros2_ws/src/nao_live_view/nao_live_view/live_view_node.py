@@ -40,6 +40,7 @@ from std_msgs.msg import String
 import foxglove
 from foxglove.channels import FrameTransformsChannel
 from foxglove.messages import FrameTransform, FrameTransforms, Quaternion, Timestamp, Vector3
+from foxglove.websocket import ServerListener
 
 from nao_live_view.exposure import is_loopback, no_authentication_warning
 from nao_live_view.frames import FrameTree, stamp_to_ns
@@ -103,8 +104,11 @@ class Relay:
         self.messages = 0
 
 
-class SubscribeListener:
-    """The server's callbacks (its own threads): remember which channels a client newly subscribed to."""
+class SubscribeListener(ServerListener):
+    """The server's callbacks (its own threads): remember which channels a client newly subscribed to.
+
+    The SDK calls every ServerListener callback it knows (on_unsubscribe when a client leaves or a channel
+    closes); the base class answers those this node does not need."""
 
     def __init__(self):
         self._lock = threading.Lock()
