@@ -75,18 +75,31 @@ def test_the_laser_sees_a_moving_body_where_it_is():
     assert seen[0][2] == pytest.approx(math.atan2(-1.5, 1.5 - laser_x), abs=math.radians(5))
 
 
-@pytest.mark.parametrize('speed, turn, obstacle, kind', [
-    (STANDING_SPEED_M_S, 0.0, (0.3, 0.0), HIT_STANDING),
-    (STANDING_SPEED_M_S * (1 + 1e-6), 0.0, (0.3, 0.0), ROBOT_MOVING),
-    (0.0, STANDING_TURN_RAD_S, (0.0, -0.3), HIT_STANDING),
-    (0.0, -STANDING_TURN_RAD_S * (1 + 1e-6), (0.0, -0.3), ROBOT_MOVING),
-    (0.0, 0.0, (0.0, 0.0), ROBOT_MOVING),     # a moving obstacle waiting (start_delay) is static
-    (0.0, 0.0, None, ROBOT_MOVING),           # a static obstacle
-    (0.16, 0.0, (0.3, 0.0), ROBOT_MOVING),    # both moving
+@pytest.mark.parametrize('approach, sideways, turn, obstacle, kind', [
+    (STANDING_SPEED_M_S, 0.0, 0.0, (0.3, 0.0), HIT_STANDING),
+    (STANDING_SPEED_M_S * (1 + 1e-6), 0.0, 0.0, (0.3, 0.0), ROBOT_MOVING),
+    (-0.1, 0.0, 0.0, (-0.3, 0.0), HIT_STANDING),   # backing away from a person who walks faster into it
+    (0.0, 0.16, 0.0, (0.0, 0.3), HIT_STANDING),    # walking past across the contact: the body came at it
+    (0.0, 0.0, STANDING_TURN_RAD_S, (0.0, -0.3), HIT_STANDING),
+    (0.0, 0.0, -STANDING_TURN_RAD_S * (1 + 1e-6), (0.0, -0.3), ROBOT_MOVING),  # a turn sweeps the arms
+    (-0.1, 0.0, 0.0, (0.0, 0.0), ROBOT_MOVING),    # a moving obstacle waiting (start_delay) is static
+    (-0.1, 0.0, 0.0, None, ROBOT_MOVING),          # a static obstacle
+    (0.16, 0.0, 0.0, (-0.3, 0.0), ROBOT_MOVING),   # both moving toward each other
 ])
-def test_collision_kind_at_its_thresholds(speed, turn, obstacle, kind):
-    direction = (math.cos(0.7), math.sin(0.7))   # the planar speed, whatever its direction
-    assert collision_kind((speed * direction[0], speed * direction[1], turn), obstacle) == kind
+def test_collision_kind_at_its_thresholds(approach, sideways, turn, obstacle, kind):
+    """approach: the robot's speed toward the contact, sideways: across it; any contact direction."""
+    toward = (0.0, 1.0)     # base_link unit vector from the robot to the contact: on its left (exact arithmetic)
+    velocity = (approach * toward[0] - sideways * toward[1], approach * toward[1] + sideways * toward[0], turn)
+    assert collision_kind(velocity, obstacle, toward) == kind
+
+
+def test_a_robot_backing_away_from_a_faster_walker_is_hit_not_hitting():
+    """The oncoming scenario's case: the robot gives way at 0.1 m/s, the person comes on at 0.3 m/s."""
+    person = walker([(1.2, 0.0), (-1.0, 0.0)], speed=0.3, mode='pingpong', start_delay=0.0)
+    with Simulation(make_scenario([person], goal=(2.0, 0.0)), SIM_START) as simulation:
+        drive(simulation, (-0.1, 0.0, 0.0), 5.0)
+        status = simulation.status()
+    assert (status.collisions, status.collisions_hit_standing) == (0, 1)
 
 
 def test_a_walker_into_the_standing_robot_is_hit_standing():

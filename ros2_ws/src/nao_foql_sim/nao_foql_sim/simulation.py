@@ -130,7 +130,7 @@ class Simulation:
         self._obstacle_epoch = 0.0 if self.config.obstacle_clock == 'sim_start' else None
         self._pose_robot()
         self.world.move_obstacles(self.obstacle_time)
-        self.collision_monitor.update(self.walker.ground_truth()[3:], self._moving_velocities())
+        self._check_collisions()
 
     @property
     def dt(self) -> float:
@@ -180,7 +180,7 @@ class Simulation:
         self._step_count += 1
         self._pose_robot()
         self.world.move_obstacles(self.obstacle_time)
-        self.collision_monitor.update(self.walker.ground_truth()[3:], self._moving_velocities())
+        self._check_collisions()
         if self._step_count % self.config.steps_per_scan == 0:
             return self.scan()
         return None
@@ -218,6 +218,10 @@ class Simulation:
     def odometry(self) -> PlanarState:
         """What the robot believes: pose in `odom` (origin = start pose), commanded body velocity."""
         return self.walker.odometry()
+
+    def _check_collisions(self):
+        truth = self.walker.ground_truth()
+        self.collision_monitor.update(truth[3:], self._moving_velocities(), robot_yaw=truth[2])
 
     def ground_truth(self) -> PlanarState:
         """The true pose in the scenario (world) frame and the true body velocity. Evaluation only."""
