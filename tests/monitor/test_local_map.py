@@ -67,7 +67,7 @@ def test_defaults_are_a_bounded_grid():
     assert local_map.shape == (400, 400)
     assert local_map.resolution_m == 0.025
     assert local_map.origin_xy == (-5.0, -5.0)
-    assert local_map.memory_bytes == 400 * 400 * (4 + 8 + 8 + 1 + 8)
+    assert local_map.memory_bytes == 400 * 400 * (4 + 8 + 8 + 1 + 8 + 4)
 
 
 @pytest.mark.parametrize('changes, message', [
@@ -575,3 +575,35 @@ def test_two_processes_compiling_into_one_empty_cache_at_once(tmp_path):
     third = subprocess.run([sys.executable, '-c', FIRST_UPDATE], env=env, capture_output=True, text=True,
                            timeout=120)
     assert third.returncode == 0 and third.stdout == results[0][0], third.stderr
+
+
+# --- returns that moved into seen free space -----------------------------------------------------------------
+
+def test_a_pole_walking_across_seen_free_space_is_moved_in_and_the_room_is_not():
+    local_map = LocalMap()
+    for _ in range(3):                                   # the room: a static pole, first seen in unknown cells
+        scan(local_map, pole_ranges((0.0, 0.0), (1.5, 0.8), 0.05, behind=3.0))
+    for step in range(10):                               # a walker at 0.3 m/s crossing seen free space 1 m ahead
+        centre = (1.0, -0.6 + 0.03 * step)
+        ranges = np.minimum(pole_ranges((0.0, 0.0), centre, 0.1, behind=3.0),
+                            pole_ranges((0.0, 0.0), (1.5, 0.8), 0.05, behind=3.0))
+        scan(local_map, ranges)
+    moved = local_map.moved_in_points((0.0, 0.0), 3.0, 30)
+    assert len(moved) >= 3
+    # on the walker and the trail it leaves (4 scans of motion and the guard), none on the pole
+    assert np.all(np.hypot(*(moved - centre).T) < 0.1 + 0.03 * 4 + 0.05)
+    assert len(local_map.occupied_points((1.5, 0.8), 0.1)) >= 3
+
+
+@pytest.mark.parametrize('scans_after, moved', [(29, True), (30, False)])
+def test_something_that_stops_leaves_the_moved_in_set_after_the_scans_asked_for(scans_after, moved):
+    local_map = LocalMap()
+    scan(local_map, np.full(BEAMS, 3.0))                 # everything within 3 m seen free
+    ranges = pole_ranges((0.0, 0.0), (1.0, 0.0), 0.1, behind=3.0)
+    scan(local_map, ranges)                              # a body steps in and stays
+    for _ in range(scans_after):
+        scan(local_map, ranges)
+    assert (len(local_map.moved_in_points((1.0, 0.0), 0.2, 30)) > 0) == moved
+    assert len(local_map.occupied_points((1.0, 0.0), 0.2)) > 0
+    with pytest.raises(ValueError, match='within_scans'):
+        local_map.moved_in_points((1.0, 0.0), 0.2, 0)

@@ -33,10 +33,15 @@ class ExactMap:
     def __init__(self):
         self.points = np.empty((0, 2))
         self.reported = np.zeros(0, dtype=bool)
+        self.moving = np.zeros(0, dtype=bool)
 
-    def add(self, points):
+    def add(self, points, moving=False):
         self.points = np.vstack([self.points, np.asarray(points, dtype=float).reshape(-1, 2)])
         self.reported = np.append(self.reported, np.zeros(len(points), dtype=bool))
+        self.moving = np.append(self.moving, np.full(len(points), moving))
+
+    def moved_in_points(self, centre_xy, radius_m, within_scans):
+        return self.points[self._within(centre_xy, radius_m) & self.moving]
 
     def _within(self, centre, radius):
         return np.hypot(*(self.points - np.asarray(centre)).T) <= radius
@@ -218,27 +223,34 @@ def test_holding_nothing_triggers_until_a_new_goal():
     assert robot.decide() is not None
 
 
+STANDING = MonitorConfig(moved_in_scans=1)   # a pole moved into seen free space stands still after one scan
+
+
 def test_map_points_close_to_the_rest_of_the_path_ask_for_a_new_plan():
-    robot = Robot()
+    robot = Robot(STANDING)
     robot.scan([(0.5, 0.0, 0.05)], (0.11, 0.0, 0.0))
     path = [(0.1, 0.1 * k) for k in range(5)] + [(0.1 * k, 0.4) for k in range(1, 15)] + [(1.4, 0.3), (1.4, 0.2)]
     robot.monitor.path_received(path)
     pose = (0.8, 0.4, 0.0)
     robot.t += 1.0                                          # past min_replan_interval_s since the first alert
-    assert robot.scan([(1.4, -0.15, 0.05)], pose) is None  # surface 0.30 m from the last waypoint
-    alert = robot.scan([(1.4, -0.05, 0.05)], pose)         # surface 0.20 m from it: the path is unsafe
+    for _ in range(2):
+        assert robot.scan([(1.4, -0.15, 0.05)], pose) is None  # surface 0.30 m from the last waypoint
+    assert robot.scan([(1.4, -0.05, 0.05)], pose) is None  # surface 0.20 m from it: moved in, ...
+    alert = robot.scan([(1.4, -0.05, 0.05)], pose)         # ... then standing: the path is unsafe
     assert alert is not None and 'rest of the path' in alert.reason
     assert np.min(np.hypot(*(alert.obstacle_points - [0.45, 0.0]).T)) < 0.02  # the first pole is in it too
 
 
 def test_an_obstacle_beside_the_middle_of_a_long_smoothed_segment_asks_for_a_new_plan():
     """A smoothed path's segments are long: the check measures to the segment, not to its two ends."""
-    robot = Robot()
+    robot = Robot(STANDING)
     robot.scan([(0.5, 0.0, 0.05)], (0.11, 0.0, 0.0))
     robot.monitor.path_received([(0.1, 0.0), (0.1, 0.4), (2.0, 0.4)])
     pose = (0.3, 0.4, 0.0)
     robot.t += 1.0                                          # past min_replan_interval_s since the first alert
-    assert robot.scan([(1.05, 0.05, 0.05)], pose) is None   # surface 0.30 m from the segment: kept
+    for _ in range(2):
+        assert robot.scan([(1.05, 0.05, 0.05)], pose) is None   # surface 0.30 m from the segment: kept
+    robot.scan([(1.05, 0.15, 0.05)], pose)                  # moved in (the yield's business), then standing:
     alert = robot.scan([(1.05, 0.15, 0.05)], pose)          # 0.20 m from it, 0.95 m from either end
     assert alert is not None and 'rest of the path' in alert.reason
 
@@ -278,3 +290,71 @@ def test_bad_configuration_names_the_field(field, value):
 def test_non_finite_pose_is_rejected():
     with pytest.raises(ValueError, match='pose'):
         Robot().decide(pose=(math.nan, 0.0, 0.0))
+
+
+# --- yielding to moving returns ------------------------------------------------------------------------------
+
+def moving(points):
+    """A Robot on an ExactMap holding points that moved in (a moving body's returns)."""
+    local_map = ExactMap()
+    local_map.add(points, moving=True)
+    return Robot(local_map=local_map)
+
+
+@pytest.mark.parametrize('offset, yields', [(0.45 - 1e-9, True), (0.45, False)])
+def test_moving_returns_within_the_corridor_ahead_make_the_robot_yield_with_no_alert(offset, yields):
+    robot = moving([[0.5, offset]] * 3)                   # beside the straight line to the goal (3, 0)
+    assert robot.decide() is None
+    assert (robot.monitor.yielding is not None) == yields
+    if yields:
+        assert robot.monitor.yielding.points_in_way == 3 and 'standing until they have passed' in \
+            robot.monitor.yielding.reason
+        assert robot.monitor.yielding.closest_m == pytest.approx(math.hypot(0.5, offset))
+
+
+@pytest.mark.parametrize('x, yields', [(0.8 + 0.45 - 1e-6, True), (0.8 + 0.45 + 1e-6, False)])
+def test_the_way_ahead_ends_yield_distance_along_the_route(x, yields):
+    robot = moving([[x, 0.0]] * 3)
+    assert robot.decide() is None
+    assert (robot.monitor.yielding is not None) == yields
+
+
+def test_the_way_ahead_follows_the_path_round_its_corner():
+    robot = exact([[0.1, 0.0]] * 5)
+    robot.decide(t=1.0)
+    robot.monitor.path_received([(0.0, 0.0), (0.0, 0.5), (2.0, 0.5)])
+    robot.map.add([[0.4, 0.9]] * 3, moving=True)           # 0.4 m beside the path's second leg, 0.3 m along it
+    robot.decide(pose=(0.0, 0.0, math.pi / 2), t=3.0)
+    assert robot.monitor.yielding is not None
+    robot = exact([[0.1, 0.0]] * 5)
+    robot.decide(t=1.0)
+    robot.monitor.path_received([(0.0, 0.0), (0.0, 0.5), (2.0, 0.5)])
+    robot.map.add([[0.4, -0.3]] * 3, moving=True)          # 0.4 m from the straight line, not from the path
+    robot.decide(pose=(0.0, 0.0, math.pi / 2), t=3.0)
+    assert robot.monitor.yielding is None
+
+
+@pytest.mark.parametrize('points', [[[-0.2, 0.0]] * 3, [[0.0, 0.3]] * 3, [[0.5, 0.2]] * 2])
+def test_moving_returns_behind_beside_or_too_few_do_not_make_it_yield(points):
+    robot = moving(points)
+    assert robot.decide() is None and robot.monitor.yielding is None
+
+
+def test_moving_returns_neither_trigger_nor_go_into_an_alert_and_static_ones_do():
+    robot = moving([[0.3, 0.0]] * 3 + [[-0.5, 0.6]] * 3)   # inside the trigger distance, but moving
+    assert robot.decide() is None and robot.monitor.yielding is not None
+    robot.map.moving[:3] = False                          # the same returns standing still for moved_in_scans
+    alert = robot.decide()
+    assert alert is not None and robot.monitor.yielding is None
+    assert len(alert.obstacle_points) == 3 and np.all(alert.obstacle_points == [0.3, 0.0])
+
+
+def test_moving_returns_do_not_invalidate_the_path():
+    robot = exact([[0.3, 0.0]] * 5)                        # the first alert; 0.30 m from the path: kept
+    assert robot.decide(t=10.0) is not None
+    robot.monitor.path_received([(0.0, 0.0), (0.0, 2.0)])
+    robot.map.add([[0.15, 1.5]] * 3, moving=True)          # 0.15 m from the path, 1.5 m ahead: beyond the way
+    assert robot.decide(pose=(0.0, 0.0, math.pi / 2), goal=(0.0, 2.0), t=12.0) is None
+    assert robot.monitor.yielding is None and robot.monitor.state == FOLLOWING
+    robot.map.moving[-3:] = False
+    assert robot.decide(pose=(0.0, 0.0, math.pi / 2), goal=(0.0, 2.0), t=13.0) is not None

@@ -16,6 +16,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SimStatus.msg"
   "msg/GoalStatus.msg"
   "msg/SafetyStatus.msg"
+  "msg/Yield.msg"
   "srv/PlanPath.srv"
   DEPENDENCIES std_msgs geometry_msgs nav_msgs
 )

@@ -9,7 +9,7 @@ Nav2's obstacle layer.
 
 Grid. Cells of resolution_m (0.025 m: the planner plans at a 0.35 m safe
 distance and the mission must keep 0.28 m: quantisation must stay at 1-2 cm)
-in a window of size_m (10 m, 400 x 400 cells, 4.64 MB). A cell is addressed by
+in a window of size_m (10 m, 400 x 400 cells, 5.28 MB). A cell is addressed by
 its map-frame index (floor(x / resolution), floor(y / resolution)), so a point
 on a boundary belongs to the cell above it, and it keeps that index for ever:
 when the laser is farther than recentre_distance_m (0.5 m) from the window's
@@ -70,8 +70,14 @@ and later not (tests/monitor/test_local_map.py does the paper part):
 
 With the defaults no occupied cell's return lay farther than 5 cm from a surface.
 
+Moved in. A return that lands in a cell the map had seen free (l <=
+free_log_odds) records the scan's index in that cell: something moved into
+seen free space. A static surface is first seen in unknown cells (nothing saw
+through it), so `moved_in_points` tells a moving obstacle's returns from the
+room's; something that stops leaves that set within the scans asked for.
+
 Queries: `occupied_points` (the returns of the occupied cells, optionally
-within a radius), `distance_to_occupied` (a k-d tree of them, rebuilt once
+within a radius), `moved_in_points`, `distance_to_occupied` (a k-d tree of them, rebuilt once
 after each change), `occupancy_grid` (nav_msgs/OccupancyGrid data),
 `mark_reported` / `is_reported` / `clear_reported` (an occupied cell that
 stops being occupied loses its flag), `reset`.
@@ -109,6 +115,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 from scipy.spatial import cKDTree
+
+
+NEVER = -(2 ** 31)   # `_arrived` (int32 scan index) of a cell nothing moved into
 
 
 @dataclass(frozen=True)
@@ -192,14 +201,15 @@ def _wrap(index, cells):
 @njit(cache=True)
 def _integrate_scan(ranges, angle_min, angle_increment, range_min, range_max, laser_x, laser_y, laser_yaw,
                     origin_col, origin_row, resolution, mark_max_range, clear_max_range, guard_cells,
-                    hit_log_odds, miss_log_odds, min_log_odds, max_log_odds, occupied_log_odds,
-                    scan_stamp, log_odds, hit_x, hit_y, reported, stamp):
+                    hit_log_odds, miss_log_odds, min_log_odds, max_log_odds, occupied_log_odds, free_log_odds,
+                    scan_stamp, scan_index, log_odds, hit_x, hit_y, reported, stamp, arrived):
     """Mark the returns, then lower the cells the scan shows free (angle_increment > 0; rules in the module doc).
 
     Cells are addressed by their global indices (floor(x / resolution), floor(y / resolution)); the
     window holds global columns origin_col .. origin_col + cells - 1 (rows alike), stored at index
     global % cells. stamp holds scan_stamp + 2 for the cells this scan hit, + 1 for those it lowered,
-    + 0 for those it guards, anything smaller for the rest.
+    + 0 for those it guards, anything smaller for the rest. arrived holds scan_index for the cells whose
+    return lands where the map had seen free space (something moved in).
     """
     cells = log_odds.shape[0]
     beams = ranges.shape[0]
@@ -217,6 +227,14 @@ def _integrate_scan(ranges, angle_min, angle_increment, range_min, range_max, la
             continue
         stored_row, stored_col = row % cells, col % cells
         if stamp[stored_row, stored_col] != hit:
+            if log_odds[stored_row, stored_col] <= free_log_odds:
+                # Seen free, and so was the space 1.5 cells behind the return: something moved in front of
+                # free space. A static surface hides its inside, which was never seen (unknown).
+                behind_col = int(math.floor((x + 1.5 * resolution * math.cos(angle)) / resolution))
+                behind_row = int(math.floor((y + 1.5 * resolution * math.sin(angle)) / resolution))
+                if (origin_col <= behind_col < origin_col + cells and origin_row <= behind_row < origin_row + cells
+                        and log_odds[behind_row % cells, behind_col % cells] <= free_log_odds):
+                    arrived[stored_row, stored_col] = scan_index
             log_odds[stored_row, stored_col] = min(max(log_odds[stored_row, stored_col], 0.0) + hit_log_odds,
                                                    max_log_odds)
             stamp[stored_row, stored_col] = hit
@@ -309,6 +327,7 @@ class LocalMap:
         self._hit_y = np.full((cells, cells), np.nan)
         self._reported = np.zeros((cells, cells), dtype=bool)
         self._stamp = np.zeros((cells, cells), dtype=np.int64)
+        self._arrived = np.full((cells, cells), NEVER, dtype=np.int32)
         self._scans = 0
         self._origin_col = self._origin_row = -(cells // 2)  # centred on the map frame's origin (the start)
         self._trees = {}
@@ -330,7 +349,8 @@ class LocalMap:
     @property
     def memory_bytes(self) -> int:
         """Bytes held by the grid's arrays: fixed by the configuration."""
-        return sum(array.nbytes for array in (self._log_odds, self._hit_x, self._hit_y, self._reported, self._stamp))
+        return sum(array.nbytes for array in (self._log_odds, self._hit_x, self._hit_y, self._reported, self._stamp,
+                                              self._arrived))
 
     def reset(self):
         """Forget everything (the window stays where it is)."""
@@ -338,6 +358,7 @@ class LocalMap:
         self._hit_x[:] = np.nan
         self._hit_y[:] = np.nan
         self._reported[:] = False
+        self._arrived[:] = NEVER
         self._trees.clear()
 
     def update(self, ranges, angle_min, angle_increment, range_min, range_max, laser_pose):
@@ -364,8 +385,8 @@ class LocalMap:
                         laser_x, laser_y, laser_yaw, self._origin_col, self._origin_row, config.resolution_m,
                         config.mark_max_range_m, config.clear_max_range_m, config.guard_cells,
                         config.hit_log_odds, config.miss_log_odds, config.min_log_odds, config.max_log_odds,
-                        config.occupied_log_odds, 3 * self._scans, self._log_odds, self._hit_x, self._hit_y,
-                        self._reported, self._stamp)
+                        config.occupied_log_odds, config.free_log_odds, 3 * self._scans, self._scans,
+                        self._log_odds, self._hit_x, self._hit_y, self._reported, self._stamp, self._arrived)
         self._trees.clear()
 
     def _follow(self, x, y):
@@ -386,7 +407,7 @@ class LocalMap:
         entering_cols = _entering(self._origin_col, new_col, cells)
         entering_rows = _entering(self._origin_row, new_row, cells)
         for array, unknown in ((self._log_odds, 0.0), (self._hit_x, np.nan), (self._hit_y, np.nan),
-                               (self._reported, False)):
+                               (self._reported, False), (self._arrived, NEVER)):
             array[:, entering_cols] = unknown
             array[entering_rows, :] = unknown
         self._origin_col, self._origin_row = new_col, new_row
@@ -398,6 +419,22 @@ class LocalMap:
 
     def _occupied(self):
         return self._log_odds >= self.config.occupied_log_odds
+
+    def moved_in_points(self, centre_xy, radius_m, within_scans) -> np.ndarray:
+        """(N, 2) returns of the occupied cells within radius_m of centre_xy that something moved into during the
+        last within_scans scans: their return landed where the map had seen free space (l <= free_log_odds).
+
+        A static surface is first seen in unknown cells, so this marks what moves (a person's front as it walks
+        on); something that stays put leaves this set within_scans scans after it stopped."""
+        if isinstance(within_scans, bool) or not isinstance(within_scans, int) or within_scans < 1:
+            raise ValueError(f'within_scans must be an integer >= 1, got {within_scans!r}')
+        points = self.occupied_points(centre_xy, radius_m)
+        if not len(points):
+            return points
+        resolution, cells = self.config.resolution_m, self.config.cells
+        arrived = self._arrived[np.floor(points[:, 1] / resolution).astype(np.int64) % cells,
+                                np.floor(points[:, 0] / resolution).astype(np.int64) % cells]
+        return points[arrived > self._scans - within_scans]
 
     def occupied_points(self, centre_xy=None, radius_m=None) -> np.ndarray:
         """(N, 2) map-frame positions of the latest return of every occupied cell (within radius_m of centre_xy)."""

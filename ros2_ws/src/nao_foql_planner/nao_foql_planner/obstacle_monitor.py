@@ -60,13 +60,17 @@ class MonitorConfig:
     path_end_tolerance: float = 0.15  # the path is finished when the robot is this close to its end [m]
     plan_timeout_s: float = 10.0     # an alert unanswered this long is raised again [s]
     min_replan_interval_s: float = 0.5  # a new alert (a replan) waits this long after the last one [s]
+    moved_in_scans: int = 30         # a return that moved into seen free space is a moving one this many scans
+    yield_distance_m: float = 0.8    # moving returns near the route's next this many metres make the robot yield
+    yield_corridor_m: float = 0.45   # ... when closer to it than this [m]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
     laser_y: float = 0.0
     laser_yaw: float = 0.0
 
     def __post_init__(self):
         for name in ('trigger_distance', 'safe_distance', 'perception_radius', 'same_obstacle_radius',
-                     'path_clearance', 'path_end_tolerance', 'plan_timeout_s', 'min_replan_interval_s'):
+                     'path_clearance', 'path_end_tolerance', 'plan_timeout_s', 'min_replan_interval_s',
+                     'yield_distance_m', 'yield_corridor_m'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
                                                                                      and value > 0.0):
@@ -77,8 +81,10 @@ class MonitorConfig:
         if self.perception_radius < self.trigger_distance:
             raise ValueError(f'perception_radius ({self.perception_radius}) must be >= trigger_distance '
                              f'({self.trigger_distance})')
-        if isinstance(self.min_beams, bool) or not (isinstance(self.min_beams, int) and self.min_beams >= 1):
-            raise ValueError(f'min_beams must be an integer >= 1, got {self.min_beams!r}')
+        for name in ('min_beams', 'moved_in_scans'):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, int) and value >= 1):
+                raise ValueError(f'{name} must be an integer >= 1, got {value!r}')
         if not (0.0 < self.sector_half_angle <= math.pi):
             raise ValueError(f'sector_half_angle must be in (0, pi] rad, got {self.sector_half_angle!r}')
         for name in ('laser_x', 'laser_y', 'laser_yaw'):
@@ -91,6 +97,25 @@ class MonitorConfig:
         c, s = math.cos(yaw), math.sin(yaw)
         return (x + c * self.laser_x - s * self.laser_y, y + s * self.laser_x + c * self.laser_y,
                 yaw + self.laser_yaw)
+
+
+@dataclass
+class Yield:
+    points_in_way: int        # moving returns in the way ahead
+    closest_m: float          # the nearest of them to the robot [m]
+    reason: str
+
+
+def route_ahead(route, robot_xy, length):
+    """The first `length` metres of the route from the robot's foot on it (a polyline)."""
+    rest = rest_of_path(route, robot_xy)
+    steps = np.hypot(*np.diff(rest, axis=0).T)
+    ends = np.cumsum(steps)
+    keep = int(np.searchsorted(ends, length))        # segments wholly within length: 0 .. keep - 1
+    if keep >= len(steps):
+        return rest
+    cut = rest[keep] + (rest[keep + 1] - rest[keep]) * ((length - (ends[keep] - steps[keep])) / steps[keep])
+    return np.vstack([rest[:keep + 1], cut])
 
 
 @dataclass
@@ -112,6 +137,7 @@ class ObstacleMonitor:
         self._alert_time = None     # the alert awaiting its plan
         self._last_alert_t = None   # the last alert raised for the goal in force (the replan cap)
         self.deferred = None        # why the last update raised no alert although it would have (replan cap)
+        self.yielding = None        # Yield while moving returns are in the way ahead, else None
 
     def new_goal(self):
         """A new goal is in force: forget the plan, the alert awaited and which obstacles were known."""
@@ -142,21 +168,59 @@ class ObstacleMonitor:
         return False
 
     def _path_violations(self, robot_xy):
-        """Map points within path_clearance of the path from the robot's foot on it on (segments, not
-        waypoints: a smoothed path's segments are long)."""
+        """Map points (moving ones aside) within path_clearance of the path from the robot's foot on it on
+        (segments, not waypoints: a smoothed path's segments are long)."""
         if not len(self._path):
             return 0
         rest = rest_of_path(self._path, robot_xy)
         reach = float(np.linalg.norm(rest - robot_xy, axis=1).max()) + self.config.path_clearance
         points = self.map.occupied_points(robot_xy, reach)
+        moving = self.map.moved_in_points(robot_xy, reach, self.config.moved_in_scans)
+        if len(moving) and len(points):
+            points = points[~_rows_in(points, moving)]
         if not len(points):
             return 0
         return int(np.count_nonzero(polyline_distances(points, rest) < self.config.path_clearance))
 
+    def route(self, robot_xy, goal_xy):
+        """What the robot walks from here: the avoidance path, then the straight line to the goal."""
+        goal = np.asarray(goal_xy, dtype=float).reshape(1, 2)
+        if self.state == FOLLOWING and len(self._path):
+            return np.vstack([self._path, goal])
+        return np.vstack([np.asarray(robot_xy, dtype=float).reshape(1, 2), goal])
+
+    def _yield(self, robot_xy, goal_xy, moving):
+        """A Yield if at least min_beams moving returns lie ahead within yield_corridor_m of the route's next
+        yield_distance_m (ahead: beyond the robot's foot on the route; something behind or beside it is not in
+        its way)."""
+        config = self.config
+        if goal_xy is None or not len(moving):
+            return None
+        ahead = route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.yield_distance_m)
+        if len(ahead) < 2:
+            return None
+        direction = ahead[1] - ahead[0]
+        beyond = (moving - ahead[0]) @ direction > 0.0
+        in_way = beyond & (polyline_distances(moving, ahead) < config.yield_corridor_m)
+        count = int(np.count_nonzero(in_way))
+        if count < config.min_beams:
+            return None
+        closest = float(np.hypot(*(moving[in_way] - robot_xy).T).min())
+        return Yield(count, closest, f'{count} moving returns within {config.yield_corridor_m:g} m of the next '
+                                     f'{config.yield_distance_m:g} m of the route (nearest {closest:.2f} m): '
+                                     f'standing until they have passed')
+
     def update(self, pose, goal_xy, t):
-        """An Alert if the map (already updated with the scan taken at t) must trigger at pose (x, y, yaw)."""
+        """An Alert if the map (already updated with the scan taken at t) must trigger at pose (x, y, yaw).
+
+        Returns that moved into seen free space within the last moved_in_scans scans are moving: they
+        neither trigger nor invalidate the path, nor go into an alert's points (a plan round where a person
+        is now leads into where they will be); in the way ahead they make the robot yield (self.yielding),
+        and no alert is raised meanwhile. One that stays put is an obstacle like any other moved_in_scans
+        scans later."""
         config = self.config
         self.deferred = None
+        self.yielding = None
         if not np.all(np.isfinite(pose)):
             raise ValueError(f'pose must be finite, got {pose!r}')
         if self.state == HOLDING:
@@ -165,7 +229,14 @@ class ObstacleMonitor:
             if t - self._alert_time <= config.plan_timeout_s:
                 return None
             self.state = WALKING  # the alert got no answer: look again
+        robot_xy = np.asarray(pose[:2], dtype=float)
+        moving = self.map.moved_in_points(robot_xy, config.perception_radius, config.moved_in_scans)
+        self.yielding = self._yield(robot_xy, goal_xy, moving)
+        if self.yielding is not None:
+            return None
         points_map = self.map.occupied_points(pose[:2], config.perception_radius)
+        if len(moving):
+            points_map = points_map[~_rows_in(points_map, moving)]
         distances = np.hypot(points_map[:, 0] - pose[0], points_map[:, 1] - pose[1])
         reference = pose[2] if goal_xy is None else math.atan2(goal_xy[1] - pose[1], goal_xy[0] - pose[0])
         bearings = np.arctan2(points_map[:, 1] - pose[1], points_map[:, 0] - pose[0]) - reference
@@ -198,3 +269,8 @@ class ObstacleMonitor:
         return Alert(d_ro=float(distances[ahead].min()) if ahead.any() else float(distances.min()),
                      beams_in_range=max(close, blocking), obstacle_points=points_map, reason=reason)
 
+
+
+def _rows_in(points, subset):
+    """For each row of points: is it one of subset's rows (both the local map's exact returns)?"""
+    return np.isin(points.view(np.complex128).ravel(), subset.view(np.complex128).ravel())

@@ -4,7 +4,9 @@ The node owns the local obstacle map (local_map.py). Each scan is paired with
 FastSLAM's pose for it (FastSLAM stamps /slam/pose with the scan's stamp), the
 map is updated from the laser's pose, and the monitor (obstacle_monitor.py)
 decides whether to raise an alert. Every scan checked is then announced on
-/foql/monitor/checked (std_msgs/Header with the scan's stamp): the controller
+/foql/monitor/checked (std_msgs/Header with the scan's stamp), right after
+/foql/yield (whether the robot must stand for something moving in its way,
+obstacle_monitor.py): the controller
 walks only on poses whose scan the monitor has checked, so a monitor that lags
 (or has died) holds the robot instead of letting it walk unwatched, and the
 simulator's lockstep holds the world to the monitor's pace too. The map is published latched at
@@ -30,7 +32,7 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
 from std_msgs.msg import Header
-from nao_foql_msgs.msg import GoalStatus, ObstacleAlert
+from nao_foql_msgs.msg import GoalStatus, ObstacleAlert, Yield
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -93,6 +95,14 @@ def _specs():
         parameters.Spec('min_replan_interval_s', monitor.min_replan_interval_s, 'a new alert (a replan) waits '
                         'this long after the last one: at most 1 / this replans per second [s]', runtime=True,
                         low=0.01, high=60.0),
+        parameters.Spec('moved_in_scans', monitor.moved_in_scans, 'a return that moved into space the map had '
+                        'seen free is a moving one for this many scans: it makes the robot yield instead of '
+                        'starting a plan (3 s at 10 Hz)', runtime=True, low=1, high=100000),
+        parameters.Spec('yield_distance_m', monitor.yield_distance_m, 'moving returns near the next this many '
+                        'metres of the route make the robot stand until they have passed [m]', runtime=True,
+                        low=0.01, high=10.0),
+        parameters.Spec('yield_corridor_m', monitor.yield_corridor_m, '... when closer to the route than this '
+                        '[m]', runtime=True, low=0.01, high=5.0),
         parameters.Spec('pose_timeout', 0.5, 'a scan whose pose has not come within this is dropped [s]',
                         runtime=True, low=0.001, high=60.0),
         parameters.Spec('map_publish_rate_hz', 2.0, 'rate of /foql/local_map [Hz]', low=0.01, high=50.0),
@@ -151,6 +161,8 @@ class ObstacleMonitorNode(Node):
         self.publisher = self.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
         self.map_publisher = self.create_publisher(OccupancyGrid, '/foql/local_map', LATCHED)
         self.checked_publisher = self.create_publisher(Header, '/foql/monitor/checked', 10)
+        self.yield_publisher = self.create_publisher(Yield, '/foql/yield', 10)
+        self.was_yielding = False
         self.create_subscription(LaserScan, '/scan', self.on_scan, qos_profile_sensor_data)
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
         self.create_subscription(Path, '/foql/path', self.on_path, LATCHED)
@@ -265,7 +277,22 @@ class ObstacleMonitorNode(Node):
             self.get_logger().info(self.monitor.deferred, throttle_duration_sec=2.0)
         if alert is not None:
             self.publish_alert(alert, msg.header.stamp, pose)
+        self.publish_yield(self.monitor.yielding, msg.header.stamp)
         self.checked_publisher.publish(Header(stamp=msg.header.stamp, frame_id='map'))
+
+    def publish_yield(self, decision, stamp):
+        """/foql/yield for this scan, before it is announced as checked (the controller walks on checked
+        scans); a log line when the robot starts and stops yielding."""
+        out = Yield(yielding=decision is not None, points_in_way=0 if decision is None else decision.points_in_way,
+                    closest_m=math.inf if decision is None else decision.closest_m,
+                    reason='' if decision is None else decision.reason)
+        out.header.stamp = stamp
+        out.header.frame_id = 'map'
+        self.yield_publisher.publish(out)
+        if out.yielding != self.was_yielding:
+            self.get_logger().info(f'yielding: {decision.reason}' if out.yielding else
+                                   'the way is clear of moving returns: walking on')
+        self.was_yielding = out.yielding
 
     def publish_alert(self, alert, stamp, pose):
         self.publish_map()

@@ -15,7 +15,9 @@ where it stands; paths, alerts and statuses stamped before the goal in force
 belong to an older goal and are ignored. After an obstacle alert the robot
 stands until the plan arrives. An empty path means "no avoidance path": the
 straight line. The robot stands while the goal is unreachable
-(/foql/goal_status) and while /slam/pose is older than `pose_timeout`.
+(/foql/goal_status), while the obstacle monitor says to yield to something
+moving in its way (/foql/yield, the newest scan's verdict) and while
+/slam/pose is older than `pose_timeout`.
 
 The command goes to /cmd_vel_nav, not to the robot: the safety stop
 (nao_safety) republishes it on /cmd_vel or stops the robot.
@@ -43,7 +45,7 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
 from std_msgs.msg import Header
-from nao_foql_msgs.msg import GoalStatus, ObstacleAlert, TrackingError
+from nao_foql_msgs.msg import GoalStatus, ObstacleAlert, TrackingError, Yield
 from nav_msgs.msg import Path
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
@@ -165,6 +167,8 @@ class FpiControllerNode(Node):
         self.tick_waiting = False   # a control tick waits for a fresh pose, or for the monitor to check it
         self.waiting_since = None   # when the ticks began to wait: past pose_timeout the robot is stood
         self.checked_stamp = None   # the newest scan stamp the obstacle monitor has checked
+        self.yield_stamp = None     # the newest scan stamp of /foql/yield, and whether it says stand
+        self.yielding = False
         self.early = {}             # the newest alert and path not (yet) for the goal in force: they may
                                     # overtake /foql/goal on the way here, so they are looked at again
         self.cmd_publisher = self.create_publisher(Twist, self.settings.cmd_vel_topic, 10)
@@ -175,6 +179,7 @@ class FpiControllerNode(Node):
         self.create_subscription(GoalStatus, '/foql/goal_status', self.on_goal_status, GOAL_STATUS_QOS)
         self.create_subscription(ObstacleAlert, '/foql/alert', self.on_alert, LATCHED)
         self.create_subscription(Header, '/foql/monitor/checked', self.on_checked, 10)
+        self.create_subscription(Yield, '/foql/yield', self.on_yield, 10)
         self.create_timer(1.0 / self.settings.tracker.rate_hz, self.on_timer)
 
     def apply_settings(self, settings, changed):
@@ -207,6 +212,11 @@ class FpiControllerNode(Node):
             self.restart_trajectory()
         if self.tick_waiting:
             self.on_timer()
+
+    def on_yield(self, msg):
+        stamp = Time.from_msg(msg.header.stamp)
+        if self.yield_stamp is None or stamp > self.yield_stamp:
+            self.yield_stamp, self.yielding = stamp, msg.yielding
 
     def on_checked(self, msg):
         stamp = Time.from_msg(msg.stamp)
@@ -329,7 +339,7 @@ class FpiControllerNode(Node):
                                    throttle_duration_sec=2.0)
             self.cmd_publisher.publish(stop)
             return
-        if not self.tracker.has_path or self.awaiting_plan:
+        if not self.tracker.has_path or self.awaiting_plan or self.yielding:
             self.cmd_publisher.publish(stop)
             return
         try:
