@@ -164,6 +164,26 @@ def test_an_alert_makes_it_stand_until_the_plan_then_it_follows_the_plan(control
     controller.wait_for_command(lambda c: c.linear.y > 0.01 or c.angular.z > 0.05, 'a command to the left')
 
 
+def test_it_stands_while_the_monitor_says_yield_and_walks_on_when_it_stops_saying_so(controller, ros_graph):
+    from nao_foql_msgs.msg import Yield
+    yields = ros_graph.node.create_publisher(Yield, '/foql/yield', 10)
+    ros_graph.spin_until(lambda: yields.get_subscription_count() > 0, 30.0, 'the controller on /foql/yield')
+    controller.send_goal(2.0, 0.0)
+    controller.wait_for_command(forward, 'a forward command')
+
+    def say(yielding, stamp):
+        msg = Yield(yielding=yielding)
+        msg.header.frame_id, msg.header.stamp = 'map', stamp
+        yields.publish(msg)
+    now = controller.now()
+    say(True, now)
+    assert controller.standing()
+    say(False, at(now.sec - 1 + now.nanosec * 1e-9))      # an older scan's verdict changes nothing
+    assert controller.standing()
+    say(False, controller.now())
+    controller.wait_for_command(forward, 'walking on after the yield')
+
+
 def test_a_new_goal_drops_the_avoidance_path_at_once(controller, ros_graph):
     goal = controller.send_goal(2.0, 0.0)
     controller.send_path([(0.0, 0.1 * k) for k in range(6)], stamp=goal.header.stamp)

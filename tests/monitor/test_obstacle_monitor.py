@@ -251,6 +251,7 @@ def test_an_obstacle_beside_the_middle_of_a_long_smoothed_segment_asks_for_a_new
     for _ in range(2):
         assert robot.scan([(1.05, 0.05, 0.05)], pose) is None   # surface 0.30 m from the segment: kept
     robot.scan([(1.05, 0.15, 0.05)], pose)                  # moved in (the yield's business), then standing:
+    robot.t += CONFIG.yield_release_s
     alert = robot.scan([(1.05, 0.15, 0.05)], pose)          # 0.20 m from it, 0.95 m from either end
     assert alert is not None and 'rest of the path' in alert.reason
 
@@ -342,9 +343,9 @@ def test_moving_returns_behind_beside_or_too_few_do_not_make_it_yield(points):
 
 def test_moving_returns_neither_trigger_nor_go_into_an_alert_and_static_ones_do():
     robot = moving([[0.3, 0.0]] * 3 + [[-0.5, 0.6]] * 3)   # inside the trigger distance, but moving
-    assert robot.decide() is None and robot.monitor.yielding is not None
+    assert robot.decide(t=1.0) is None and robot.monitor.yielding is not None
     robot.map.moving[:3] = False                          # the same returns standing still for moved_in_scans
-    alert = robot.decide()
+    alert = robot.decide(t=1.0 + CONFIG.yield_release_s)
     assert alert is not None and robot.monitor.yielding is None
     assert len(alert.obstacle_points) == 3 and np.all(alert.obstacle_points == [0.3, 0.0])
 
@@ -358,3 +359,13 @@ def test_moving_returns_do_not_invalidate_the_path():
     assert robot.monitor.yielding is None and robot.monitor.state == FOLLOWING
     robot.map.moving[-3:] = False
     assert robot.decide(pose=(0.0, 0.0, math.pi / 2), goal=(0.0, 2.0), t=13.0) is not None
+
+
+@pytest.mark.parametrize('clear_for, yielding', [(0.49, True), (0.5, False)])
+def test_the_robot_walks_on_once_the_way_has_been_clear_for_yield_release_s(clear_for, yielding):
+    robot = moving([[0.5, 0.0]] * 3)
+    robot.decide(t=1.0)
+    robot.map.moving[:] = False
+    robot.map.points[:] = [5.0, 5.0]                       # gone
+    robot.decide(t=1.0 + clear_for)
+    assert (robot.monitor.yielding is not None) == yielding

@@ -63,6 +63,7 @@ class MonitorConfig:
     moved_in_scans: int = 30         # a return that moved into seen free space is a moving one this many scans
     yield_distance_m: float = 0.8    # moving returns near the route's next this many metres make the robot yield
     yield_corridor_m: float = 0.45   # ... when closer to it than this [m]
+    yield_release_s: float = 0.5     # the robot walks on once the way has been clear of them this long [s]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
     laser_y: float = 0.0
     laser_yaw: float = 0.0
@@ -70,7 +71,7 @@ class MonitorConfig:
     def __post_init__(self):
         for name in ('trigger_distance', 'safe_distance', 'perception_radius', 'same_obstacle_radius',
                      'path_clearance', 'path_end_tolerance', 'plan_timeout_s', 'min_replan_interval_s',
-                     'yield_distance_m', 'yield_corridor_m'):
+                     'yield_distance_m', 'yield_corridor_m', 'yield_release_s'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
                                                                                      and value > 0.0):
@@ -138,12 +139,14 @@ class ObstacleMonitor:
         self._last_alert_t = None   # the last alert raised for the goal in force (the replan cap)
         self.deferred = None        # why the last update raised no alert although it would have (replan cap)
         self.yielding = None        # Yield while moving returns are in the way ahead, else None
+        self._in_way = None         # (t, Yield) of the last scan that found them in the way
 
     def new_goal(self):
         """A new goal is in force: forget the plan, the alert awaited and which obstacles were known."""
         self.state = WALKING
         self._path = np.empty((0, 2))
         self._alert_time = self._last_alert_t = None
+        self._in_way = None
         self.map.clear_reported()
 
     def hold(self):
@@ -216,8 +219,8 @@ class ObstacleMonitor:
         Returns that moved into seen free space within the last moved_in_scans scans are moving: they
         neither trigger nor invalidate the path, nor go into an alert's points (a plan round where a person
         is now leads into where they will be); in the way ahead they make the robot yield (self.yielding),
-        and no alert is raised meanwhile. One that stays put is an obstacle like any other moved_in_scans
-        scans later."""
+        and no alert is raised meanwhile, until yield_release_s after the last scan that found them there.
+        One that stays put is an obstacle like any other moved_in_scans scans later."""
         config = self.config
         self.deferred = None
         self.yielding = None
@@ -231,8 +234,11 @@ class ObstacleMonitor:
             self.state = WALKING  # the alert got no answer: look again
         robot_xy = np.asarray(pose[:2], dtype=float)
         moving = self.map.moved_in_points(robot_xy, config.perception_radius, config.moved_in_scans)
-        self.yielding = self._yield(robot_xy, goal_xy, moving)
-        if self.yielding is not None:
+        in_way = self._yield(robot_xy, goal_xy, moving)
+        if in_way is not None:
+            self._in_way = (t, in_way)
+        if self._in_way is not None and 0.0 <= t - self._in_way[0] < config.yield_release_s:
+            self.yielding = in_way or self._in_way[1]   # a scan or two without them is not a clear way yet
             return None
         points_map = self.map.occupied_points(pose[:2], config.perception_radius)
         if len(moving):

@@ -103,6 +103,8 @@ def _specs():
                         low=0.01, high=10.0),
         parameters.Spec('yield_corridor_m', monitor.yield_corridor_m, '... when closer to the route than this '
                         '[m]', runtime=True, low=0.01, high=5.0),
+        parameters.Spec('yield_release_s', monitor.yield_release_s, 'the robot walks on once the way has been '
+                        'clear of moving returns this long [s]', runtime=True, low=0.01, high=60.0),
         parameters.Spec('pose_timeout', 0.5, 'a scan whose pose has not come within this is dropped [s]',
                         runtime=True, low=0.001, high=60.0),
         parameters.Spec('map_publish_rate_hz', 2.0, 'rate of /foql/local_map [Hz]', low=0.01, high=50.0),
