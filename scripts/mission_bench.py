@@ -44,6 +44,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from venv_bootstrap import ensure_venv
 
@@ -51,7 +52,7 @@ ensure_venv()
 
 from progress_bars import progress  # noqa: E402
 from nao_foql_planner.planning import PLANNERS as ALGORITHMS  # noqa: E402
-from nao_foql_sim.scenario import load_scenario, shipped_scenarios  # noqa: E402
+from nao_foql_sim.scenario import load_scenario, share_dir, shipped_scenarios  # noqa: E402
 from safe_path_limit import time_limit_s  # noqa: E402
 
 BRINGUP = Path(__file__).resolve().parent / 'bringup.py'
@@ -62,15 +63,32 @@ VARIANTS = {
     'raw': ('foql_planner:path_smoothing:=false',),
     'paper': ('foql_planner:path_smoothing:=false', 'fpi_controller:reference:=time',
               'fpi_controller:walking_speed_mps:=0.1'),
+    'frozen': (),   # the scenario with its moving obstacles standing where they start (frozen_scenario)
 }
 DEFAULT_VARIANT = 'smoothed'
 MAP_UPDATE_LINE = re.compile(r'map updates: \d+, p50 ([\d.]+) ms, p99 ([\d.]+) ms')
 
 
+def frozen_scenario(scenario, directory):
+    """A copy of the shipped scenario whose moving obstacles stand at their first waypoint (where they are when
+    their clock starts), written into directory: issue 12's reference time. Returns its path."""
+    text = yaml.safe_load((share_dir() / 'scenarios' / f'{scenario}.yaml').read_text())
+    for obstacle in text['obstacles']:
+        motion = obstacle.pop('motion', None)
+        if motion is not None:
+            obstacle['x'], obstacle['y'] = motion['waypoints'][0]
+            obstacle['landmark'] = False     # a moving obstacle is never one
+    text['name'] = f'{scenario}_frozen'
+    path = Path(directory) / f'{scenario}_frozen.yaml'
+    path.write_text(yaml.safe_dump(text))
+    return path
+
+
 def run_mission(scenario, algorithm, seed, factor, work_dir, domain_id, timeout_s=300, variant=DEFAULT_VARIANT):
     """One bringup run; its summary, with 'exit_code' and 'map_update_ms_p99' (from the monitor's log)."""
     run_dir = Path(work_dir) / f'{scenario}_{algorithm}_{seed}_rtf{factor:g}_{variant}'
-    command = [sys.executable, str(BRINGUP), '--quiet', '--until-goal', '--scenario', scenario, '--algorithm',
+    scenario_arg = str(frozen_scenario(scenario, work_dir)) if variant == 'frozen' else scenario
+    command = [sys.executable, str(BRINGUP), '--quiet', '--until-goal', '--scenario', scenario_arg, '--algorithm',
                algorithm, '--seed', str(seed), '--real-time-factor', str(factor), '--timeout', str(timeout_s),
                '--domain-id', str(domain_id), '--run-dir', str(run_dir)]
     for param in VARIANTS[variant]:

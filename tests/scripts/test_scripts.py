@@ -132,3 +132,13 @@ def test_mission_bench_ratios_are_against_the_scenario_limit_and_variants_get_th
     runs_file = tmp_path / 'runs.jsonl'
     runs_file.write_text(log.getvalue())
     assert json.dumps(mission_bench.summarise_file(runs_file), sort_keys=True) == json.dumps(figures, sort_keys=True)
+
+
+def test_the_mission_benchs_frozen_variant_stands_every_moving_obstacle_where_it_starts(tmp_path):
+    from nao_foql_sim.scenario import load_scenario
+    import mission_bench
+    frozen = load_scenario(mission_bench.frozen_scenario('patrol', tmp_path))
+    moving = load_scenario('patrol')
+    assert not any(o.moving for o in frozen.obstacles) and all(o.moving for o in moving.obstacles)
+    assert sorted((round(o.x, 6), round(o.y, 6)) for o in frozen.obstacles) == [(1.2, -1.3), (2.4, 1.3)]
+    assert (frozen.start, frozen.goal, frozen.landmarks) == (moving.start, moving.goal, moving.landmarks)
