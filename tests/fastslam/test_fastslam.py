@@ -103,7 +103,7 @@ def test_reobserved_landmark_is_matched_not_duplicated():
 @pytest.mark.parametrize('together', [True, False])
 def test_two_close_landmarks_are_kept_apart(together):
     rng = np.random.default_rng(1)
-    slam = FastSlam(FastSlamConfig(particles=50, seed=1))
+    slam = FastSlam(FastSlamConfig(particles=50, seed=1, confirm_observations=3))
     close_pair = np.array([[1.5, 0.0], [1.5, 0.15]])
     for step in range(20):
         seen = close_pair if together else close_pair[[step % 2]]
@@ -129,7 +129,7 @@ def test_odometry_increment_is_applied_in_each_particle_frame():
 
 
 def test_landmark_capacity_grows_beyond_the_initial_slots():
-    slam = FastSlam(FastSlamConfig(particles=10, initial_landmark_capacity=1))
+    slam = FastSlam(FastSlamConfig(particles=10, initial_landmark_capacity=1, confirm_observations=3))
     landmarks = np.array([[1.0, -1.0], [1.0, 0.0], [1.0, 1.0], [2.0, -1.0], [2.0, 1.0]])
     for _ in range(3):
         slam.update(observe([0, 0, 0], landmarks))
@@ -237,7 +237,8 @@ def test_provisional_landmarks_are_hidden_unless_asked_for():
 
 def test_resampled_copies_evolve_independently():
     rng = np.random.default_rng(5)
-    slam = FastSlam(FastSlamConfig(particles=40, q=0.05, seed=5))
+    # confirm_observations 1: every landmark weighs from its second sighting, so that the second update resamples
+    slam = FastSlam(FastSlamConfig(particles=40, q=0.05, seed=5, confirm_observations=1))
     landmarks = [[1.0, 0.6], [1.4, -0.4]]
     slam.update(observe([0, 0, 0], landmarks, rng), np.tile(NOISE, (2, 1, 1)))
     for _ in range(3):

@@ -7,7 +7,8 @@ fastslam:
     q: 0.02                      # Eq. 1 motion noise per 0.1 m of travel (the simulator's convention)
     association_gate: 9.21       # squared Mahalanobis distance (chi-square 2 dof, 99 %)
     new_landmark_gate: 18.42     # farther than this from every landmark: a new landmark (99.99 %)
-    confirm_observations: 3      # matches after which a landmark is published
+    confirm_observations: 7      # matches after which a landmark is published and weighs the particles
+    static_radius_m: 0.12        # a landmark observed farther than this from where it was first seen: moving, dropped
     max_evidence: 20             # existence counter cap: a landmark in view but gone is removed after <= 21 scans
     resample_threshold: 0.5      # resample when N_eff < this fraction of the particles
     sensor_max_range: 5.6        # the laser's range_max [m]

@@ -25,6 +25,26 @@ landmark: one hidden behind something nearer, or under unknown beams, is not
 missed. The counter is capped (max_evidence), so a landmark that is gone
 leaves after at most max_evidence + 1 scans that should have seen it.
 
+Moving bodies (issue 12). A body the extractor takes for a landmark (a leg,
+a trolley: narrower than its 0.4 m) and that walks must neither become a
+landmark nor drag the pose. Three rules, measured on the synthetic world
+with a 0.1 m-radius body crossing the course at 0.3 m/s
+(tests/fastslam/test_moving_returns.py; pose RMSE median 0.08 m and up to
+0.13 m with the body before them, 0.046 m and at most 0.055 m after, 0.038 m
+without the body):
+- a landmark whose matched observation lies farther than static_radius_m
+  from where the landmark was first seen is dropped (a walker drifts, a
+  pole does not); its next sighting starts a new, provisional one;
+- a landmark weighs the particles only once confirmed (confirm_observations
+  matches, also the publishing threshold): a walker at 0.3 m/s leaves the
+  association gate or the static radius within about 4 scans, before it
+  weighs anything;
+- observations beyond landmark_max_range_m (4 m) are not used: there a
+  walker's few beams and wide gates kept it matched long enough to be
+  confirmed. A body that walks out of that range leaves its last link
+  behind; nothing it leaves lies within the robot's reach (the test says
+  so).
+
 Association distances add the pose uncertainty of the particle cloud to the
 FastSLAM 1.0 innovation covariance S = H P H^T + R: a close landmark is seen so
 precisely that a particle's pose error of a centimetre would otherwise push
@@ -61,8 +81,10 @@ class FastSlamConfig:
     bearing_std: float = 0.01  # [rad]
     association_gate: float = 9.21  # squared Mahalanobis distance; chi-square, 2 dof, 99 %
     new_landmark_gate: float = 18.42  # chi-square, 2 dof, 99.99 %: farther from every landmark = new landmark
-    confirm_observations: int = 3  # matches after which a landmark is published (landmarks())
+    confirm_observations: int = 7  # matches after which a landmark is published (landmarks()) and weighs particles
     max_evidence: int = 20  # cap of the existence counter: a vanished landmark goes after max_evidence + 1 misses
+    static_radius_m: float = 0.12  # a landmark observed farther than this from where it was first seen is moving
+    landmark_max_range_m: float = 4.0  # observations beyond this range are not used (too coarse to tell a walker)
     resample_threshold: float = 0.5  # resample when the effective sample size < this fraction of particles
     laser_offset: tuple = (0.0, 0.0, 0.0)  # base_link -> laser [x, y, yaw]
     sensor_max_range: float = 5.6  # [m]
@@ -76,7 +98,7 @@ class FastSlamConfig:
     def __post_init__(self):
         _require_int(self, 'particles', minimum=1)
         for name in ('range_std', 'bearing_std', 'association_gate', 'new_landmark_gate', 'sensor_max_range',
-                     'sensor_fov'):
+                     'sensor_fov', 'static_radius_m', 'landmark_max_range_m'):
             _require_number(self, name, positive=True)
         for name in ('q', 'visibility_margin_m', 'visibility_margin_rad', 'resample_threshold'):
             _require_number(self, name, positive=False)
@@ -161,6 +183,7 @@ class FastSlam:
         self._poses[2] = wrap_angle(self._poses[2])
         self._log_weights = np.zeros(particles)
         self._means = np.zeros((2, particles, capacity))
+        self._origins = np.zeros((2, particles, capacity))
         self._covariances = _identities((particles, capacity))
         self._active = np.zeros((particles, capacity), dtype=bool)
         self._ids = np.full((particles, capacity), -1, dtype=np.int64)
@@ -204,6 +227,8 @@ class FastSlam:
         observations, noise = self._checked_observations(observations, covariances)
         if observations is None:
             return False
+        near = observations[0] <= self._config.landmark_max_range_m
+        observations, noise = observations[:, near], noise[:, :, near]
         reach = _checked_reach(coverage, self._config.visibility_margin_rad)
         laser = sensor_poses(self._poses, self._config.laser_offset)
         in_view = self._active & self._in_view(expected_observations(laser[:, :, None], self._means), reach)
@@ -219,6 +244,7 @@ class FastSlam:
         matched = np.zeros(self._active.shape, dtype=bool)
         matched.reshape(-1, copy=False)[pairs.flat[match[match >= 0]]] = True
         self._count_evidence(in_view, matched)
+        self._drop_moving(match, pairs)
         self._add_landmarks((match < 0) & (nearest < 0), laser, observations, noise)
         self._resample_if_degenerate()
         return True
@@ -349,7 +375,8 @@ class FastSlam:
         association_covariance = innovation_covariance + _congruence(to_pose, pose_covariance)
         distance, log_det = _mahalanobis(innovation, innovation_covariance)
         association_distance, association_log_det = _mahalanobis(innovation, association_covariance)
-        return _Pairs(particle, observation, slot, flat, innovation, jacobian, prior, innovation_covariance,
+        observed_at = position[:, particle, observation]
+        return _Pairs(particle, observation, slot, flat, observed_at, innovation, jacobian, prior, innovation_covariance,
                       distance, log_det, association_distance, association_log_det)
 
     def _flat_means(self):
@@ -401,10 +428,13 @@ class FastSlam:
         gate = self._config.new_landmark_gate
         noise_log_det = np.log(noise[0, 0] * noise[1, 1] - noise[0, 1] ** 2)
         value = np.broadcast_to(-0.5 * (gate + noise_log_det), match.shape).copy()
+        confirmed = self._matches.reshape(-1, copy=False)[pairs.flat] >= self._config.confirm_observations
         for pair_index, clip in ((nearest, gate), (match, np.inf)):
             particle, observation = np.nonzero(pair_index >= 0)
             chosen = pair_index[particle, observation]
-            value[particle, observation] = -0.5 * (np.minimum(pairs.distance[chosen], clip) + pairs.log_det[chosen])
+            weighs = confirmed[chosen]     # a provisional landmark (perhaps a walking body) weighs nothing yet
+            value[particle[weighs], observation[weighs]] = -0.5 * (np.minimum(pairs.distance[chosen[weighs]], clip)
+                                                                   + pairs.log_det[chosen[weighs]])
         return (value - LOG_2PI).sum(axis=1)
 
     def _update_matched(self, match, pairs):
@@ -419,6 +449,16 @@ class FastSlam:
         self._flat_means()[:, flat] += _product(gain, innovation[:, None])[:, 0]
         self._flat_covariances()[:, :, flat] = prior - _congruence(gain, innovation_covariance)
         self._matches.reshape(-1, copy=False)[flat] += 1
+
+    def _drop_moving(self, match, pairs):
+        """Remove the landmarks whose matched observation lies farther than static_radius_m from where they were
+        first seen: a body that walks is no landmark (its next sighting starts a new, provisional one)."""
+        chosen = match[match >= 0]
+        drift = np.hypot(*(np.take(pairs.observed_at, chosen, axis=1)
+                           - np.take(self._origins.reshape(2, -1, copy=False), pairs.flat[chosen], axis=1)))
+        moving = pairs.flat[chosen[drift > self._config.static_radius_m]]
+        self._active.reshape(-1, copy=False)[moving] = False
+        self._ids.reshape(-1, copy=False)[moving] = -1
 
     def _count_evidence(self, in_view, matched):
         """Table 13.3: tau + 1 if matched, - 1 if in the perceptual range but not matched; remove below zero."""
@@ -442,6 +482,7 @@ class FastSlam:
         ids = self._next_id + np.cumsum(creating) - 1
         self._next_id += int(creating.sum())
         self._means[:, particle, slot] = position
+        self._origins[:, particle, slot] = position
         self._covariances[:, :, particle, slot] = _congruence(jacobian, noise[:, :, observation])
         self._ids[particle, slot] = ids[observation]
         self._matches[particle, slot] = 1
@@ -456,6 +497,7 @@ class FastSlam:
         extra = max(required, 2 * capacity) - capacity
         particles = self._config.particles
         self._means = np.concatenate([self._means, np.zeros((2, particles, extra))], axis=-1)
+        self._origins = np.concatenate([self._origins, np.zeros((2, particles, extra))], axis=-1)
         self._covariances = np.concatenate([self._covariances, _identities((particles, extra))], axis=-1)
         self._active = np.concatenate([self._active, np.zeros((particles, extra), dtype=bool)], axis=1)
         self._ids = np.concatenate([self._ids, np.full((particles, extra), -1, dtype=np.int64)], axis=1)
@@ -471,6 +513,7 @@ class FastSlam:
             indices = self._systematic_indices(weights)
             self._poses = np.take(self._poses, indices, axis=1)
             self._means = np.take(self._means, indices, axis=1)
+            self._origins = np.take(self._origins, indices, axis=1)
             self._covariances = np.take(self._covariances, indices, axis=2)
             self._active = self._active[indices]
             self._ids = self._ids[indices]
@@ -531,6 +574,7 @@ class _Pairs(NamedTuple):
     observation: np.ndarray
     slot: np.ndarray
     flat: np.ndarray  # particle * L + slot
+    observed_at: np.ndarray  # (2, N) the observation placed in the map from the particle's pose (Eq. 2-3)
     innovation: np.ndarray  # (2, N)
     jacobian: np.ndarray  # (2, 2, N) H = dz/dm
     prior: np.ndarray  # (2, 2, N) landmark covariance P

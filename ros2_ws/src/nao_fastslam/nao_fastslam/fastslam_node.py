@@ -65,7 +65,10 @@ SPECS = [
                     'every landmark, an observation starts a new one; >= association_gate', runtime=True,
                     low=0.01, high=1000.0),
     parameters.Spec('confirm_observations', _FILTER.confirm_observations, 'matches after which a landmark is '
-                    'published', low=1, high=1000),
+                    'published and weighs the particles (a walking body is dropped before: static_radius_m)',
+                    low=1, high=1000),
+    parameters.Spec('static_radius_m', _FILTER.static_radius_m, 'a landmark observed farther than this from where '
+                    'it was first seen is a moving body: dropped [m]', low=0.001, high=100.0),
     parameters.Spec('max_evidence', _FILTER.max_evidence, 'cap of the existence counter (table 13.3 tau): a landmark '
                     'in view but no longer seen is removed after at most this + 1 scans', low=1, high=100000),
     parameters.Spec('resample_threshold', _FILTER.resample_threshold, 'resample when the effective sample size is '
@@ -127,7 +130,8 @@ class Settings:
                 raise ValueError(f'{name} must be a frame name, got {values[name]!r}')
         filter_config = FastSlamConfig(
             **{name: values[name] for name in ('particles', 'q', 'association_gate', 'new_landmark_gate',
-                                               'confirm_observations', 'max_evidence', 'resample_threshold',
+                                               'confirm_observations', 'static_radius_m', 'max_evidence',
+                                               'resample_threshold',
                                                'sensor_max_range', 'visibility_margin_m', 'visibility_margin_rad',
                                                'seed')},
             sensor_fov=math.radians(values['sensor_fov_deg']),

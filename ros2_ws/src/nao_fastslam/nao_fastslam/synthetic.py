@@ -9,7 +9,9 @@ independent random stream, so truth and filter share one convention.
 
 The sensor is either an ideal range-bearing sensor with Gaussian noise and a
 limited field of view, or a simulated laser scan (ray casting against the
-landmark circles) that goes through extract_landmarks.
+landmark circles) that goes through extract_landmarks. The laser also sees
+the world's movers: circles that walk at constant velocity (a person's leg, a
+small trolley), which are not landmarks and must not become ones.
 """
 import math
 from dataclasses import dataclass, field
@@ -42,6 +44,15 @@ class SyntheticWorld:
     fov: float = math.radians(240.0)
     beam_count: int = 667  # laser_scan sensor: beams spread over fov
     range_min: float = 0.02
+    movers: tuple = ()  # ((x, y), (vx, vy), radius) at step 0: circles the laser sees moving, never landmarks
+
+    def circles_at(self, step):
+        """Centres (N, 2) and radii (N,) of every circle the laser sees at this step: landmarks, then movers."""
+        time_s = step / self.rate_hz
+        centres = [tuple(landmark) for landmark in self.landmarks]
+        centres += [(x + vx * time_s, y + vy * time_s) for (x, y), (vx, vy), _ in self.movers]
+        radii = tuple(self.landmark_radii) + tuple(radius for _, _, radius in self.movers)
+        return np.asarray(centres, dtype=float).reshape(-1, 2), np.asarray(radii, dtype=float)
 
 
 @dataclass
@@ -103,14 +114,14 @@ def simulate(world: SyntheticWorld, seed: int, sensor: str = 'range_bearing',
         true_poses.append(sample_motion(true_poses[-1], increment, world.q, motion_rng))
         odom_poses.append(compose(odom_poses[-1], increment))
     run = SyntheticRun(world, np.array(true_poses), np.array(odom_poses))
-    for pose in run.true_poses:
+    for step, pose in enumerate(run.true_poses):
         laser_pose = sensor_poses(pose, world.laser_offset)
         if sensor == 'range_bearing':
             observations, covariances = _range_bearing_reading(world, laser_pose, sensor_rng)
             coverage = None
         else:
             observations, covariances, coverage = extract_landmarks(
-                simulate_scan(world, laser_pose, sensor_rng), -0.5 * world.fov,
+                simulate_scan(world, laser_pose, sensor_rng, step), -0.5 * world.fov,
                 world.fov / (world.beam_count - 1), world.range_min, world.max_range, scan_config)
         run.observations.append(observations)
         run.covariances.append(covariances)
@@ -129,12 +140,13 @@ def _range_bearing_reading(world, laser_pose, rng):
     return observations, covariances
 
 
-def simulate_scan(world: SyntheticWorld, laser_pose, rng) -> np.ndarray:
-    """Ranges of a scan over the field of view, cast against the landmark circles; +inf where nothing is hit."""
+def simulate_scan(world: SyntheticWorld, laser_pose, rng, step=0) -> np.ndarray:
+    """Ranges of a scan over the field of view, cast against the landmark circles and the movers where they are
+    at this step; +inf where nothing is hit."""
     angles = laser_pose[2] + np.linspace(-0.5 * world.fov, 0.5 * world.fov, world.beam_count)
     directions = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
-    centres = np.asarray(world.landmarks, dtype=float) - laser_pose[:2]
-    radii = np.asarray(world.landmark_radii, dtype=float)
+    centres, radii = world.circles_at(step)
+    centres = centres - laser_pose[:2]
     along = directions @ centres.T
     discriminant = along ** 2 - (np.sum(centres ** 2, axis=1) - radii ** 2)
     with np.errstate(invalid='ignore'):
