@@ -36,6 +36,7 @@ GOAL_TOLERANCE_M = 0.15
 FastSLAM's error in a mission is typically 0.02-0.04 m (README), so an honest arrival is well inside it."""
 LOST_TOLERANCE_M = 0.5
 WALKED_SAMPLE_S = 0.5   # one NAO footstep (the simulator's STEP_PERIOD_S)
+MOVING_SPEED_M_S = 0.02  # faster than this between two true poses: walking (nao_foql_sim's STANDING_SPEED_M_S)
 LOST_DURATION_S = 2.0
 """A pose estimate this far from the truth for this long (sim time) is a lost robot, whatever it believes."""
 SAME_GOAL_M = 0.01
@@ -299,6 +300,24 @@ class MissionMonitor:
         clock_start = self.status.obstacle_clock_start if self.status is not None else math.nan
         return float(np.min(self.scenario.clearance(points, t=clock_time(truth[:, 0], clock_start))))
 
+    def min_clearance_to_moving_while_moving(self):
+        """Issue 12's measure: the smallest distance from the true pose to a moving obstacle's surface, over the
+        poses the robot had walked to (over MOVING_SPEED_M_S since the previous pose); None without moving
+        obstacles or walking. A body that walks into a robot standing still does not count against it."""
+        moving = tuple(o for o in self.scenario.obstacles if o.motion is not None)
+        if not moving or len(self.true_path) < 2:
+            return None
+        truth = np.array(self.true_path)
+        steps = np.diff(truth[:, 0])
+        speeds = np.hypot(*np.diff(truth[:, 1:3], axis=0).T) / np.where(steps > 0, steps, np.inf)
+        walking = np.concatenate([[False], speeds > MOVING_SPEED_M_S])
+        if not walking.any():
+            return None
+        clock_start = self.status.obstacle_clock_start if self.status is not None else math.nan
+        only_moving = dataclasses.replace(self.scenario, obstacles=moving, landmarks=())
+        points = self.map_to_world(truth[walking, 1:3])
+        return float(np.min(only_moving.clearance(points, t=clock_time(truth[walking, 0], clock_start))))
+
     def walked_length(self):
         """Length of the true path from the goal's acceptance to its arrival (or the last pose) [m], sampled
         once per footstep (WALKED_SAMPLE_S): the truth carries the simulator's motion noise at every 20 ms
@@ -341,6 +360,7 @@ class MissionMonitor:
             'collisions': int(self.status.collisions) if self.status is not None else None,
             'collisions_hit_standing': int(self.status.collisions_hit_standing) if self.status is not None else None,
             'min_clearance_m': self.min_clearance(),
+            'min_clearance_moving_m': self.min_clearance_to_moving_while_moving(),
             'sim_time_s': float(self.status.sim_time) if self.status is not None else None,
             'goal_accepted_s': self.goal_in_force_stamp,  # sim time of the planner's acceptance (its stamp)
             'time_to_goal_s': (self.reached_at - self.goal_in_force_stamp

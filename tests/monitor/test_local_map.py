@@ -588,7 +588,7 @@ def test_a_pole_walking_across_seen_free_space_is_moved_in_and_the_room_is_not()
         ranges = np.minimum(pole_ranges((0.0, 0.0), centre, 0.1, behind=3.0),
                             pole_ranges((0.0, 0.0), (1.5, 0.8), 0.05, behind=3.0))
         scan(local_map, ranges)
-    moved = local_map.moved_in_points((0.0, 0.0), 3.0, 30)
+    moved = local_map.moved_in_points((0.0, 0.0), 3.0, 30, 0.15)
     assert len(moved) >= 3
     # on the walker and the trail it leaves (4 scans of motion and the guard), none on the pole
     assert np.all(np.hypot(*(moved - centre).T) < 0.1 + 0.03 * 4 + 0.05)
@@ -607,3 +607,13 @@ def test_something_that_stops_leaves_the_moved_in_set_after_the_scans_asked_for(
     assert len(local_map.occupied_points((1.0, 0.0), 0.2)) > 0
     with pytest.raises(ValueError, match='within_scans'):
         local_map.moved_in_points((1.0, 0.0), 0.2, 0)
+
+
+@pytest.mark.parametrize('line_y', [0.45, -0.7])
+def test_walking_past_the_paper_objects_sees_fewer_moving_returns_than_make_the_robot_yield(line_y):
+    """The static room is no moving obstacle: at no scan do min_beams (3) returns count as moved in. Without
+    apart_m the back of the box, whose cells grazing beams had lowered, gave 4-25 at once."""
+    worst = 0
+    for local_map, _ in paper_walk(line_y, np.arange(-0.5, 2.5, 0.005), noise=0.01):
+        worst = max(worst, len(local_map.moved_in_points((1.0, 0.0), 3.0, 30, 0.15)))
+    assert worst < 3

@@ -40,7 +40,7 @@ class ExactMap:
         self.reported = np.append(self.reported, np.zeros(len(points), dtype=bool))
         self.moving = np.append(self.moving, np.full(len(points), moving))
 
-    def moved_in_points(self, centre_xy, radius_m, within_scans):
+    def moved_in_points(self, centre_xy, radius_m, within_scans, apart_m):
         return self.points[self._within(centre_xy, radius_m) & self.moving]
 
     def _within(self, centre, radius):

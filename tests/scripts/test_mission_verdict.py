@@ -233,6 +233,32 @@ def test_the_clearance_is_to_moving_obstacles_where_they_were_when_the_pose_was_
     assert mission.monitor.min_clearance() > 0.05 + 0.3
 
 
+def test_the_clearance_to_moving_obstacles_counts_only_poses_the_robot_walked_to():
+    """Issue 12's measure: a walker passing a robot that stands does not count; one the robot walks past does,
+    and the static poles do not count in it at all."""
+    from nao_foql_sim.scenario import load_scenario as load
+    mission = Mission()
+    mission.monitor = MissionMonitor(mission.node, load('person_crossing'))
+    moving = next(o for o in mission.monitor.scenario.obstacles if o.motion is not None)
+    start = np.array(moving.motion.waypoints[0])
+    mission.send('/sim/status', SimStatus(collisions=0, collisions_hit_standing=0, sim_time=200.0,
+                                          obstacle_clock_start=10.0))
+    beside = mission.monitor.world_to_map((start + [moving.radius + 0.05, 0.0])[None])[0]
+    for k in range(5):                           # standing 0.05 m from the waiting walker: not counted
+        mission.truth(beside[0], beside[1], 10.0 + 0.1 * k)
+    assert mission.monitor.min_clearance_to_moving_while_moving() is None
+    assert mission.monitor.min_clearance() == pytest.approx(0.05, abs=1e-6)
+    # now walking away from it at 0.1 m/s (0.01 m per 0.1 s: over 0.02 m/s)
+    for k in range(1, 4):
+        mission.truth(beside[0] + 0.01 * k, beside[1], 10.4 + 0.1 * k)
+    assert mission.monitor.min_clearance_to_moving_while_moving() == pytest.approx(0.06, abs=1e-6)
+    # creeping at 0.01 m/s: standing
+    mission.monitor.true_path[:] = []
+    for k in range(5):
+        mission.truth(beside[0] + 0.001 * k, beside[1], 10.0 + 0.1 * k)
+    assert mission.monitor.min_clearance_to_moving_while_moving() is None
+
+
 def test_the_report_draws_moving_obstacle_tracks_from_sim_obstacles(tmp_path):
     from visualization_msgs.msg import Marker, MarkerArray
     from nao_foql_sim.scenario import load_scenario as load

@@ -420,21 +420,32 @@ class LocalMap:
     def _occupied(self):
         return self._log_odds >= self.config.occupied_log_odds
 
-    def moved_in_points(self, centre_xy, radius_m, within_scans) -> np.ndarray:
+    def moved_in_points(self, centre_xy, radius_m, within_scans, apart_m=0.0) -> np.ndarray:
         """(N, 2) returns of the occupied cells within radius_m of centre_xy that something moved into during the
-        last within_scans scans: their return landed where the map had seen free space (l <= free_log_odds).
+        last within_scans scans: their return landed where the map had seen free space (l <= free_log_odds),
+        and no other occupied cell's return within apart_m (<=) of it is older than that.
 
         A static surface is first seen in unknown cells, so this marks what moves (a person's front as it walks
-        on); something that stays put leaves this set within_scans scans after it stopped."""
+        on); something that stays put leaves this set within_scans scans after it stopped. A surface newly seen
+        from another side (the back of a box as the robot walks past it; cells that grazing beams had lowered)
+        lies next to the cells of the object seen before: apart_m leaves those out."""
         if isinstance(within_scans, bool) or not isinstance(within_scans, int) or within_scans < 1:
             raise ValueError(f'within_scans must be an integer >= 1, got {within_scans!r}')
-        points = self.occupied_points(centre_xy, radius_m)
+        if not (math.isfinite(apart_m) and apart_m >= 0.0):
+            raise ValueError(f'apart_m must be finite >= 0, got {apart_m!r}')
+        points = self.occupied_points(centre_xy, radius_m + apart_m)
         if not len(points):
             return points
         resolution, cells = self.config.resolution_m, self.config.cells
         arrived = self._arrived[np.floor(points[:, 1] / resolution).astype(np.int64) % cells,
                                 np.floor(points[:, 0] / resolution).astype(np.int64) % cells]
-        return points[arrived > self._scans - within_scans]
+        recent = arrived > self._scans - within_scans
+        cx, cy = (float(value) for value in centre_xy)
+        moved = recent & (np.hypot(points[:, 0] - cx, points[:, 1] - cy) <= radius_m)
+        if apart_m > 0.0 and moved.any() and not recent.all():
+            near_old = cKDTree(points[~recent]).query(points[moved], distance_upper_bound=apart_m)[0] <= apart_m
+            moved[np.flatnonzero(moved)[near_old]] = False
+        return points[moved]
 
     def occupied_points(self, centre_xy=None, radius_m=None) -> np.ndarray:
         """(N, 2) map-frame positions of the latest return of every occupied cell (within radius_m of centre_xy)."""

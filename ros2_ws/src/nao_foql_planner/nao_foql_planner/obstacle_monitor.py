@@ -61,6 +61,7 @@ class MonitorConfig:
     plan_timeout_s: float = 10.0     # an alert unanswered this long is raised again [s]
     min_replan_interval_s: float = 0.5  # a new alert (a replan) waits this long after the last one [s]
     moved_in_scans: int = 30         # a return that moved into seen free space is a moving one this many scans
+    moving_apart_m: float = 0.15     # ... unless an older return lies this close to it (a static object's far side)
     yield_distance_m: float = 0.8    # moving returns near the route's next this many metres make the robot yield
     yield_corridor_m: float = 0.45   # ... when closer to it than this [m]
     yield_release_s: float = 0.5     # the robot walks on once the way has been clear of them this long [s]
@@ -71,7 +72,7 @@ class MonitorConfig:
     def __post_init__(self):
         for name in ('trigger_distance', 'safe_distance', 'perception_radius', 'same_obstacle_radius',
                      'path_clearance', 'path_end_tolerance', 'plan_timeout_s', 'min_replan_interval_s',
-                     'yield_distance_m', 'yield_corridor_m', 'yield_release_s'):
+                     'yield_distance_m', 'yield_corridor_m', 'yield_release_s', 'moving_apart_m'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
                                                                                      and value > 0.0):
@@ -178,7 +179,7 @@ class ObstacleMonitor:
         rest = rest_of_path(self._path, robot_xy)
         reach = float(np.linalg.norm(rest - robot_xy, axis=1).max()) + self.config.path_clearance
         points = self.map.occupied_points(robot_xy, reach)
-        moving = self.map.moved_in_points(robot_xy, reach, self.config.moved_in_scans)
+        moving = self.map.moved_in_points(robot_xy, reach, self.config.moved_in_scans, self.config.moving_apart_m)
         if len(moving) and len(points):
             points = points[~_rows_in(points, moving)]
         if not len(points):
@@ -233,7 +234,8 @@ class ObstacleMonitor:
                 return None
             self.state = WALKING  # the alert got no answer: look again
         robot_xy = np.asarray(pose[:2], dtype=float)
-        moving = self.map.moved_in_points(robot_xy, config.perception_radius, config.moved_in_scans)
+        moving = self.map.moved_in_points(robot_xy, config.perception_radius, config.moved_in_scans,
+                                          config.moving_apart_m)
         in_way = self._yield(robot_xy, goal_xy, moving)
         if in_way is not None:
             self._in_way = (t, in_way)

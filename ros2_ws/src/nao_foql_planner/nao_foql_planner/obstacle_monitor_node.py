@@ -98,6 +98,8 @@ def _specs():
         parameters.Spec('moved_in_scans', monitor.moved_in_scans, 'a return that moved into space the map had '
                         'seen free is a moving one for this many scans: it makes the robot yield instead of '
                         'starting a plan (3 s at 10 Hz)', runtime=True, low=1, high=100000),
+        parameters.Spec('moving_apart_m', monitor.moving_apart_m, '... unless an older return lies this close to '
+                        'it: the far side of a static object, seen later [m]', runtime=True, low=0.001, high=5.0),
         parameters.Spec('yield_distance_m', monitor.yield_distance_m, 'moving returns near the next this many '
                         'metres of the route make the robot stand until they have passed [m]', runtime=True,
                         low=0.01, high=10.0),
