@@ -67,7 +67,7 @@ def test_defaults_are_a_bounded_grid():
     assert local_map.shape == (400, 400)
     assert local_map.resolution_m == 0.025
     assert local_map.origin_xy == (-5.0, -5.0)
-    assert local_map.memory_bytes == 400 * 400 * (4 + 8 + 8 + 1 + 8 + 4)
+    assert local_map.memory_bytes == 400 * 400 * (4 + 8 + 8 + 1 + 8 + 4 + 4)
 
 
 @pytest.mark.parametrize('changes, message', [
@@ -609,11 +609,16 @@ def test_something_that_stops_leaves_the_moved_in_set_after_the_scans_asked_for(
         local_map.moved_in_points((1.0, 0.0), 0.2, 0)
 
 
-@pytest.mark.parametrize('line_y', [0.45, -0.7])
-def test_walking_past_the_paper_objects_sees_fewer_moving_returns_than_make_the_robot_yield(line_y):
-    """The static room is no moving obstacle: at no scan do min_beams (3) returns count as moved in. Without
-    apart_m the back of the box, whose cells grazing beams had lowered, gave 4-25 at once."""
+@pytest.mark.parametrize('line_y, step', [(0.45, 0.016), (-0.7, 0.005), (0.3, 0.02)])
+def test_walking_past_the_paper_objects_sees_fewer_moving_returns_than_make_the_robot_yield(line_y, step):
+    """The static room is no moving obstacle: at no scan do yield_min_points (5) returns count as moved in,
+    the robot having stood for 4 s first as in a mission. Without apart_m the back of the box, whose cells
+    grazing beams had lowered, gave 4-25 at once; with it, at most 4 over 15 walks."""
+    from nao_foql_planner.obstacle_monitor import MonitorConfig
+    config = MonitorConfig()
     worst = 0
-    for local_map, _ in paper_walk(line_y, np.arange(-0.5, 2.5, 0.005), noise=0.01):
-        worst = max(worst, len(local_map.moved_in_points((1.0, 0.0), 3.0, 30, 0.15)))
-    assert worst < 3
+    xs = np.concatenate([np.full(40, -0.5), np.arange(-0.5, 2.5, step)])
+    for local_map, _ in paper_walk(line_y, xs, noise=0.01):
+        worst = max(worst, len(local_map.moved_in_points((1.0, 0.0), 3.0, config.moved_in_scans,
+                                                         config.moving_apart_m)))
+    assert worst < config.yield_min_points

@@ -235,8 +235,9 @@ def test_map_points_close_to_the_rest_of_the_path_ask_for_a_new_plan():
     robot.t += 1.0                                          # past min_replan_interval_s since the first alert
     for _ in range(2):
         assert robot.scan([(1.4, -0.15, 0.05)], pose) is None  # surface 0.30 m from the last waypoint
-    assert robot.scan([(1.4, -0.05, 0.05)], pose) is None  # surface 0.20 m from it: moved in, ...
-    alert = robot.scan([(1.4, -0.05, 0.05)], pose)         # ... then standing: the path is unsafe
+    robot.scan([(1.4, -0.05, 0.05)], pose)                 # surface 0.20 m from it (perhaps moved in: a yield)
+    robot.t += CONFIG.yield_release_s
+    alert = robot.scan([(1.4, -0.05, 0.05)], pose)         # standing there: the path is unsafe
     assert alert is not None and 'rest of the path' in alert.reason
     assert np.min(np.hypot(*(alert.obstacle_points - [0.45, 0.0]).T)) < 0.02  # the first pole is in it too
 
@@ -304,18 +305,18 @@ def moving(points):
 
 @pytest.mark.parametrize('offset, yields', [(0.45 - 1e-9, True), (0.45, False)])
 def test_moving_returns_within_the_corridor_ahead_make_the_robot_yield_with_no_alert(offset, yields):
-    robot = moving([[0.5, offset]] * 3)                   # beside the straight line to the goal (3, 0)
+    robot = moving([[0.5, offset]] * 5)                   # beside the straight line to the goal (3, 0)
     assert robot.decide() is None
     assert (robot.monitor.yielding is not None) == yields
     if yields:
-        assert robot.monitor.yielding.points_in_way == 3 and 'standing until they have passed' in \
+        assert robot.monitor.yielding.points_in_way == 5 and 'standing until they have passed' in \
             robot.monitor.yielding.reason
         assert robot.monitor.yielding.closest_m == pytest.approx(math.hypot(0.5, offset))
 
 
 @pytest.mark.parametrize('x, yields', [(0.8 + 0.45 - 1e-6, True), (0.8 + 0.45 + 1e-6, False)])
 def test_the_way_ahead_ends_yield_distance_along_the_route(x, yields):
-    robot = moving([[x, 0.0]] * 3)
+    robot = moving([[x, 0.0]] * 5)
     assert robot.decide() is None
     assert (robot.monitor.yielding is not None) == yields
 
@@ -324,30 +325,30 @@ def test_the_way_ahead_follows_the_path_round_its_corner():
     robot = exact([[0.1, 0.0]] * 5)
     robot.decide(t=1.0)
     robot.monitor.path_received([(0.0, 0.0), (0.0, 0.5), (2.0, 0.5)])
-    robot.map.add([[0.4, 0.9]] * 3, moving=True)           # 0.4 m beside the path's second leg, 0.3 m along it
+    robot.map.add([[0.4, 0.9]] * 5, moving=True)           # 0.4 m beside the path's second leg, 0.3 m along it
     robot.decide(pose=(0.0, 0.0, math.pi / 2), t=3.0)
     assert robot.monitor.yielding is not None
     robot = exact([[0.1, 0.0]] * 5)
     robot.decide(t=1.0)
     robot.monitor.path_received([(0.0, 0.0), (0.0, 0.5), (2.0, 0.5)])
-    robot.map.add([[0.4, -0.3]] * 3, moving=True)          # 0.4 m from the straight line, not from the path
+    robot.map.add([[0.4, -0.3]] * 5, moving=True)          # 0.4 m from the straight line, not from the path
     robot.decide(pose=(0.0, 0.0, math.pi / 2), t=3.0)
     assert robot.monitor.yielding is None
 
 
-@pytest.mark.parametrize('points', [[[-0.2, 0.0]] * 3, [[0.0, 0.3]] * 3, [[0.5, 0.2]] * 2])
+@pytest.mark.parametrize('points', [[[-0.2, 0.0]] * 5, [[0.0, 0.3]] * 5, [[0.5, 0.2]] * 4])
 def test_moving_returns_behind_beside_or_too_few_do_not_make_it_yield(points):
     robot = moving(points)
     assert robot.decide() is None and robot.monitor.yielding is None
 
 
 def test_moving_returns_neither_trigger_nor_go_into_an_alert_and_static_ones_do():
-    robot = moving([[0.3, 0.0]] * 3 + [[-0.5, 0.6]] * 3)   # inside the trigger distance, but moving
+    robot = moving([[0.3, 0.0]] * 5 + [[-0.5, 0.6]] * 3)   # inside the trigger distance, but moving
     assert robot.decide(t=1.0) is None and robot.monitor.yielding is not None
-    robot.map.moving[:3] = False                          # the same returns standing still for moved_in_scans
+    robot.map.moving[:5] = False                          # the same returns standing still for moved_in_scans
     alert = robot.decide(t=1.0 + CONFIG.yield_release_s)
     assert alert is not None and robot.monitor.yielding is None
-    assert len(alert.obstacle_points) == 3 and np.all(alert.obstacle_points == [0.3, 0.0])
+    assert len(alert.obstacle_points) == 5 and np.all(alert.obstacle_points == [0.3, 0.0])
 
 
 def test_moving_returns_do_not_invalidate_the_path():
@@ -363,7 +364,7 @@ def test_moving_returns_do_not_invalidate_the_path():
 
 @pytest.mark.parametrize('clear_for, yielding', [(0.49, True), (0.5, False)])
 def test_the_robot_walks_on_once_the_way_has_been_clear_for_yield_release_s(clear_for, yielding):
-    robot = moving([[0.5, 0.0]] * 3)
+    robot = moving([[0.5, 0.0]] * 5)
     robot.decide(t=1.0)
     robot.map.moving[:] = False
     robot.map.points[:] = [5.0, 5.0]                       # gone

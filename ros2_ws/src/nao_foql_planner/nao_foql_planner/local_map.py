@@ -9,7 +9,7 @@ Nav2's obstacle layer.
 
 Grid. Cells of resolution_m (0.025 m: the planner plans at a 0.35 m safe
 distance and the mission must keep 0.28 m: quantisation must stay at 1-2 cm)
-in a window of size_m (10 m, 400 x 400 cells, 5.28 MB). A cell is addressed by
+in a window of size_m (10 m, 400 x 400 cells, 5.92 MB). A cell is addressed by
 its map-frame index (floor(x / resolution), floor(y / resolution)), so a point
 on a boundary belongs to the cell above it, and it keeps that index for ever:
 when the laser is farther than recentre_distance_m (0.5 m) from the window's
@@ -118,6 +118,8 @@ from scipy.spatial import cKDTree
 
 
 NEVER = -(2 ** 31)   # `_arrived` (int32 scan index) of a cell nothing moved into
+SETTLED_SCANS = 10   # a cell occupied this long (1 s at 10 Hz) that nothing moved into is part of the room; a
+                     # walker covers a cell for less (0.7 s for 0.2 m at 0.3 m/s), so its own cells do not settle
 
 
 @dataclass(frozen=True)
@@ -202,14 +204,15 @@ def _wrap(index, cells):
 def _integrate_scan(ranges, angle_min, angle_increment, range_min, range_max, laser_x, laser_y, laser_yaw,
                     origin_col, origin_row, resolution, mark_max_range, clear_max_range, guard_cells,
                     hit_log_odds, miss_log_odds, min_log_odds, max_log_odds, occupied_log_odds, free_log_odds,
-                    scan_stamp, scan_index, log_odds, hit_x, hit_y, reported, stamp, arrived):
+                    scan_stamp, scan_index, log_odds, hit_x, hit_y, reported, stamp, arrived, since):
     """Mark the returns, then lower the cells the scan shows free (angle_increment > 0; rules in the module doc).
 
     Cells are addressed by their global indices (floor(x / resolution), floor(y / resolution)); the
     window holds global columns origin_col .. origin_col + cells - 1 (rows alike), stored at index
     global % cells. stamp holds scan_stamp + 2 for the cells this scan hit, + 1 for those it lowered,
     + 0 for those it guards, anything smaller for the rest. arrived holds scan_index for the cells whose
-    return lands where the map had seen free space (something moved in).
+    return lands where the map had seen free space (something moved in), since for the cells a return makes
+    occupied from not occupied (l <= 0).
     """
     cells = log_odds.shape[0]
     beams = ranges.shape[0]
@@ -227,6 +230,8 @@ def _integrate_scan(ranges, angle_min, angle_increment, range_min, range_max, la
             continue
         stored_row, stored_col = row % cells, col % cells
         if stamp[stored_row, stored_col] != hit:
+            if log_odds[stored_row, stored_col] <= 0.0:
+                since[stored_row, stored_col] = scan_index
             if log_odds[stored_row, stored_col] <= free_log_odds:
                 # Seen free, and so was the space 1.5 cells behind the return: something moved in front of
                 # free space. A static surface hides its inside, which was never seen (unknown).
@@ -328,6 +333,7 @@ class LocalMap:
         self._reported = np.zeros((cells, cells), dtype=bool)
         self._stamp = np.zeros((cells, cells), dtype=np.int64)
         self._arrived = np.full((cells, cells), NEVER, dtype=np.int32)
+        self._since = np.zeros((cells, cells), dtype=np.int32)
         self._scans = 0
         self._origin_col = self._origin_row = -(cells // 2)  # centred on the map frame's origin (the start)
         self._trees = {}
@@ -350,7 +356,7 @@ class LocalMap:
     def memory_bytes(self) -> int:
         """Bytes held by the grid's arrays: fixed by the configuration."""
         return sum(array.nbytes for array in (self._log_odds, self._hit_x, self._hit_y, self._reported, self._stamp,
-                                              self._arrived))
+                                              self._arrived, self._since))
 
     def reset(self):
         """Forget everything (the window stays where it is)."""
@@ -386,7 +392,8 @@ class LocalMap:
                         config.mark_max_range_m, config.clear_max_range_m, config.guard_cells,
                         config.hit_log_odds, config.miss_log_odds, config.min_log_odds, config.max_log_odds,
                         config.occupied_log_odds, config.free_log_odds, 3 * self._scans, self._scans,
-                        self._log_odds, self._hit_x, self._hit_y, self._reported, self._stamp, self._arrived)
+                        self._log_odds, self._hit_x, self._hit_y, self._reported, self._stamp, self._arrived,
+                        self._since)
         self._trees.clear()
 
     def _follow(self, x, y):
@@ -423,7 +430,8 @@ class LocalMap:
     def moved_in_points(self, centre_xy, radius_m, within_scans, apart_m=0.0) -> np.ndarray:
         """(N, 2) returns of the occupied cells within radius_m of centre_xy that something moved into during the
         last within_scans scans: their return landed where the map had seen free space (l <= free_log_odds),
-        and no other occupied cell's return within apart_m (<=) of it is older than that.
+        and no return within apart_m (<=) of it belongs to a settled cell: one that did not move in and has
+        been occupied for SETTLED_SCANS scans or more.
 
         A static surface is first seen in unknown cells, so this marks what moves (a person's front as it walks
         on); something that stays put leaves this set within_scans scans after it stopped. A surface newly seen
@@ -437,13 +445,14 @@ class LocalMap:
         if not len(points):
             return points
         resolution, cells = self.config.resolution_m, self.config.cells
-        arrived = self._arrived[np.floor(points[:, 1] / resolution).astype(np.int64) % cells,
-                                np.floor(points[:, 0] / resolution).astype(np.int64) % cells]
-        recent = arrived > self._scans - within_scans
+        index = (np.floor(points[:, 1] / resolution).astype(np.int64) % cells,
+                 np.floor(points[:, 0] / resolution).astype(np.int64) % cells)
+        horizon = self._scans - within_scans
+        old = (self._arrived[index] <= horizon) & (self._since[index] <= self._scans - SETTLED_SCANS)
         cx, cy = (float(value) for value in centre_xy)
-        moved = recent & (np.hypot(points[:, 0] - cx, points[:, 1] - cy) <= radius_m)
-        if apart_m > 0.0 and moved.any() and not recent.all():
-            near_old = cKDTree(points[~recent]).query(points[moved], distance_upper_bound=apart_m)[0] <= apart_m
+        moved = (self._arrived[index] > horizon) & (np.hypot(points[:, 0] - cx, points[:, 1] - cy) <= radius_m)
+        if apart_m > 0.0 and moved.any() and old.any():
+            near_old = cKDTree(points[old]).query(points[moved], distance_upper_bound=apart_m)[0] <= apart_m
             moved[np.flatnonzero(moved)[near_old]] = False
         return points[moved]
 

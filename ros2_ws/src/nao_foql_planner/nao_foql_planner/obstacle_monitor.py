@@ -64,6 +64,7 @@ class MonitorConfig:
     moving_apart_m: float = 0.15     # ... unless an older return lies this close to it (a static object's far side)
     yield_distance_m: float = 0.8    # moving returns near the route's next this many metres make the robot yield
     yield_corridor_m: float = 0.45   # ... when closer to it than this [m]
+    yield_min_points: int = 5        # ... and at least this many (a static room's far sides gave up to 4)
     yield_release_s: float = 0.5     # the robot walks on once the way has been clear of them this long [s]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
     laser_y: float = 0.0
@@ -83,7 +84,7 @@ class MonitorConfig:
         if self.perception_radius < self.trigger_distance:
             raise ValueError(f'perception_radius ({self.perception_radius}) must be >= trigger_distance '
                              f'({self.trigger_distance})')
-        for name in ('min_beams', 'moved_in_scans'):
+        for name in ('min_beams', 'moved_in_scans', 'yield_min_points'):
             value = getattr(self, name)
             if isinstance(value, bool) or not (isinstance(value, int) and value >= 1):
                 raise ValueError(f'{name} must be an integer >= 1, got {value!r}')
@@ -194,7 +195,7 @@ class ObstacleMonitor:
         return np.vstack([np.asarray(robot_xy, dtype=float).reshape(1, 2), goal])
 
     def _yield(self, robot_xy, goal_xy, moving):
-        """A Yield if at least min_beams moving returns lie ahead within yield_corridor_m of the route's next
+        """A Yield if at least yield_min_points moving returns lie ahead within yield_corridor_m of the route's next
         yield_distance_m (ahead: beyond the robot's foot on the route; something behind or beside it is not in
         its way)."""
         config = self.config
@@ -207,7 +208,7 @@ class ObstacleMonitor:
         beyond = (moving - ahead[0]) @ direction > 0.0
         in_way = beyond & (polyline_distances(moving, ahead) < config.yield_corridor_m)
         count = int(np.count_nonzero(in_way))
-        if count < config.min_beams:
+        if count < config.yield_min_points:
             return None
         closest = float(np.hypot(*(moving[in_way] - robot_xy).T).min())
         return Yield(count, closest, f'{count} moving returns within {config.yield_corridor_m:g} m of the next '

@@ -100,6 +100,9 @@ def _specs():
                         'starting a plan (3 s at 10 Hz)', runtime=True, low=1, high=100000),
         parameters.Spec('moving_apart_m', monitor.moving_apart_m, '... unless an older return lies this close to '
                         'it: the far side of a static object, seen later [m]', runtime=True, low=0.001, high=5.0),
+        parameters.Spec('yield_min_points', monitor.yield_min_points, 'moving returns in the way needed to yield '
+                        '(walking past the paper\'s objects, their far sides gave up to 4 at once)', runtime=True,
+                        low=1, high=10000),
         parameters.Spec('yield_distance_m', monitor.yield_distance_m, 'moving returns near the next this many '
                         'metres of the route make the robot stand until they have passed [m]', runtime=True,
                         low=0.01, high=10.0),
