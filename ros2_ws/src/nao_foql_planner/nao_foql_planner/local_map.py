@@ -118,8 +118,6 @@ from scipy.spatial import cKDTree
 
 
 NEVER = -(2 ** 31)   # `_arrived` (int32 scan index) of a cell nothing moved into
-SETTLED_SCANS = 10   # a cell occupied this long (1 s at 10 Hz) that nothing moved into is part of the room; a
-                     # walker covers a cell for less (0.7 s for 0.2 m at 0.3 m/s), so its own cells do not settle
 
 
 @dataclass(frozen=True)
@@ -430,8 +428,8 @@ class LocalMap:
     def moved_in_points(self, centre_xy, radius_m, within_scans, apart_m=0.0) -> np.ndarray:
         """(N, 2) returns of the occupied cells within radius_m of centre_xy that something moved into during the
         last within_scans scans: their return landed where the map had seen free space (l <= free_log_odds),
-        and no return within apart_m (<=) of it belongs to a settled cell: one that did not move in and has
-        been occupied for SETTLED_SCANS scans or more.
+        and no return within apart_m (<=) of it belongs to a cell occupied for longer than that (within_scans:
+        what has stood that long is part of the room, and a walker covers a cell for less).
 
         A static surface is first seen in unknown cells, so this marks what moves (a person's front as it walks
         on); something that stays put leaves this set within_scans scans after it stopped. A surface newly seen
@@ -448,7 +446,7 @@ class LocalMap:
         index = (np.floor(points[:, 1] / resolution).astype(np.int64) % cells,
                  np.floor(points[:, 0] / resolution).astype(np.int64) % cells)
         horizon = self._scans - within_scans
-        old = (self._arrived[index] <= horizon) & (self._since[index] <= self._scans - SETTLED_SCANS)
+        old = self._since[index] <= horizon
         cx, cy = (float(value) for value in centre_xy)
         moved = (self._arrived[index] > horizon) & (np.hypot(points[:, 0] - cx, points[:, 1] - cy) <= radius_m)
         if apart_m > 0.0 and moved.any() and old.any():
