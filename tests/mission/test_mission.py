@@ -127,3 +127,20 @@ def test_an_enclosed_goal_ends_as_unreachable_within_the_budget(ros_graph, tmp_p
     # The budgets: 3 s blocked, or 40 s of walking without progress, after the walk there (about 25 s). The
     # end may come before any alert: the local map sees the walls round the goal from afar.
     assert summary['sim_time_s'] - summary['goal_accepted_s'] <= 70.0, summary
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('scenario', ['person_crossing'] + [pytest.param(name, marks=pytest.mark.missions) for name in (
+    'oncoming', 'patrol', 'paper_with_walker')])
+def test_moving_obstacles_are_let_pass_and_never_walked_into(ros_graph, tmp_path, scenario):
+    """Issue 12: the robot stands for a body crossing its way (a yield, in the monitor's log), walks on, and
+    never moves into it; a body that walks into a robot that stood is counted apart (collisions_hit_standing)."""
+    bringup = start_bringup(ros_graph, tmp_path, '--until-goal', '--scenario', scenario, '--seed', '2')
+    assert ros_graph.wait_for_exit(bringup, 300.0) == 0, bringup.log_tail(40)   # 5: reached with collisions
+    summary = summary_of(tmp_path)
+    assert summary['reached_goal'] and summary['final_goal_error_m'] < 0.15, summary
+    assert summary['collisions'] == 0, summary
+    monitor_log = (tmp_path / 'obstacle_monitor.log').read_text()
+    assert 'yielding: ' in monitor_log and 'walking on' in monitor_log
+    if scenario == 'person_crossing':
+        assert summary['collisions_hit_standing'] == 0 and summary['min_clearance_moving_m'] >= 0.15, summary
