@@ -131,10 +131,16 @@ def figures(runs, expected):
     length_ratios = [run['path_length_ratio'] for run in runs if run.get('path_length_ratio') is not None]
     latencies = [value for run in runs for value in run.get('alert_to_path_ms', [])]
     clearances = [run['min_clearance_m'] for run in runs if run.get('min_clearance_m') is not None]
+    moving_clearances = [run['min_clearance_moving_m'] for run in runs if run.get('min_clearance_moving_m') is not None]
     return {
         'expected_rate': len(ok) / len(runs) if runs else float('nan'),
         'collisions': int(sum(run.get('collisions') or 0 for run in runs)),
+        'runs_with_collisions': sum(1 for run in runs if run.get('collisions')),
+        'collisions_hit_standing': int(sum(run.get('collisions_hit_standing') or 0 for run in runs)),
         'min_clearance_m': min(clearances) if clearances else float('nan'),
+        'min_clearance_moving_m': min(moving_clearances) if moving_clearances else float('nan'),
+        'min_clearance_moving_m_p10': percentile(moving_clearances, 10),
+        'slam_rmse_m': median([run['slam_rmse_m'] for run in runs if run.get('slam_rmse_m') is not None]),
         'time_to_goal_s': median([run['time_to_goal_s'] for run in runs if run['exit_code'] == 0
                                   and run.get('time_to_goal_s') is not None]),
         'end_time_s': median([run['sim_time_s'] for run in runs if run['exit_code'] == 3

@@ -111,8 +111,9 @@ def test_mission_bench_ratios_are_against_the_scenario_limit_and_variants_get_th
     def fake_run(scenario, algorithm, seed, factor, work_dir, domain_id, variant):
         calls.append(variant)
         seconds = {'smoothed': 20.0, 'raw': 30.0}[variant] + seed
-        return {'exit_code': 0 if seed < 2 else 4, 'reached_goal': seed < 2, 'collisions': 0,
-                'min_clearance_m': 0.3, 'time_to_goal_s': seconds, 'walked_length_m': 2.5 + seed,
+        return {'exit_code': 0 if seed < 2 else 4, 'reached_goal': seed < 2, 'collisions': seed // 2,
+                'collisions_hit_standing': seed, 'min_clearance_m': 0.3, 'min_clearance_moving_m': 0.2 - seed / 10,
+                'slam_rmse_m': 0.01 * (seed + 1), 'time_to_goal_s': seconds, 'walked_length_m': 2.5 + seed,
                 'alert_to_path_ms': [], 'map_update_ms_p99': 1.0, 'last_line': ''}
 
     monkeypatch.setattr(mission_bench, 'run_mission', fake_run)
@@ -128,6 +129,12 @@ def test_mission_bench_ratios_are_against_the_scenario_limit_and_variants_get_th
     assert figures['paper_two_obstacles.rtf0.path_length_ratio'] == pytest.approx(3.0 / 2.0)
     assert figures['paper_two_obstacles.rtf0.raw.time_to_goal_ratio'] == pytest.approx(30.5 / 12.5)
     assert figures['paper_two_obstacles.rtf0.raw.expected_rate'] == pytest.approx(2 / 3)
+    # issue 12's figures: robot collisions and the runs they happened in, hits on a standing robot apart, the
+    # clearance to moving obstacles while walking, the SLAM error
+    assert (figures['paper_two_obstacles.rtf0.collisions'], figures['paper_two_obstacles.rtf0.runs_with_collisions'],
+            figures['paper_two_obstacles.rtf0.collisions_hit_standing']) == (1, 1, 3)
+    assert figures['paper_two_obstacles.rtf0.min_clearance_moving_m'] == pytest.approx(0.0)
+    assert figures['paper_two_obstacles.rtf0.slam_rmse_m'] == pytest.approx(0.02)
     # The recorded runs give the same figures again (--from-runs).
     runs_file = tmp_path / 'runs.jsonl'
     runs_file.write_text(log.getvalue())
