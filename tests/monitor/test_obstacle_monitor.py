@@ -156,7 +156,10 @@ def test_after_an_alert_nothing_triggers_until_the_plan_or_the_timeout():
     robot.map.add([[0.2, 0.0]] * 3)
     assert robot.decide(t=5.1) is None
     assert robot.decide(t=5.0 + CONFIG.plan_timeout_s) is None
-    assert robot.decide(t=5.0 + CONFIG.plan_timeout_s + 1e-6) is not None  # no answer: raised again
+    again = robot.decide(t=5.0 + CONFIG.plan_timeout_s + 1e-6)   # no answer: raised again, with the map now
+    assert again is not None and 'raised again' in again.reason and len(again.obstacle_points) == 6
+    assert robot.decide(t=5.0 + 2 * CONFIG.plan_timeout_s) is None           # its own timeout runs from here
+    assert robot.decide(t=5.0 + 2 * CONFIG.plan_timeout_s + 2e-6) is not None
 
 
 def test_following_the_path_the_known_obstacle_does_not_retrigger():
@@ -235,9 +238,11 @@ def test_map_points_close_to_the_rest_of_the_path_ask_for_a_new_plan():
     robot.t += 1.0                                          # past min_replan_interval_s since the first alert
     for _ in range(2):
         assert robot.scan([(1.4, -0.15, 0.05)], pose) is None  # surface 0.30 m from the last waypoint
-    robot.scan([(1.4, -0.05, 0.05)], pose)                 # surface 0.20 m from it (perhaps moved in: a yield)
+    # surface 0.20 m from it: the path is unsafe (at once, or after a yield if it counted as moved in)
+    alerts = [robot.scan([(1.4, -0.05, 0.05)], pose)]
     robot.t += CONFIG.yield_release_s
-    alert = robot.scan([(1.4, -0.05, 0.05)], pose)         # standing there: the path is unsafe
+    alerts.append(robot.scan([(1.4, -0.05, 0.05)], pose))
+    alert = next(a for a in alerts if a is not None)
     assert alert is not None and 'rest of the path' in alert.reason
     assert np.min(np.hypot(*(alert.obstacle_points - [0.45, 0.0]).T)) < 0.02  # the first pole is in it too
 
@@ -251,9 +256,11 @@ def test_an_obstacle_beside_the_middle_of_a_long_smoothed_segment_asks_for_a_new
     robot.t += 1.0                                          # past min_replan_interval_s since the first alert
     for _ in range(2):
         assert robot.scan([(1.05, 0.05, 0.05)], pose) is None   # surface 0.30 m from the segment: kept
-    robot.scan([(1.05, 0.15, 0.05)], pose)                  # moved in (the yield's business), then standing:
+    # 0.20 m from it, 0.95 m from either end (at once, or after a yield if it counted as moved in)
+    alerts = [robot.scan([(1.05, 0.15, 0.05)], pose)]
     robot.t += CONFIG.yield_release_s
-    alert = robot.scan([(1.05, 0.15, 0.05)], pose)          # 0.20 m from it, 0.95 m from either end
+    alerts.append(robot.scan([(1.05, 0.15, 0.05)], pose))
+    alert = next(a for a in alerts if a is not None)
     assert alert is not None and 'rest of the path' in alert.reason
 
 
@@ -303,7 +310,7 @@ def moving(points):
     return Robot(local_map=local_map)
 
 
-@pytest.mark.parametrize('offset, yields', [(0.45 - 1e-9, True), (0.45, False)])
+@pytest.mark.parametrize('offset, yields', [(CONFIG.yield_corridor_m - 1e-9, True), (CONFIG.yield_corridor_m, False)])
 def test_moving_returns_within_the_corridor_ahead_make_the_robot_yield_with_no_alert(offset, yields):
     robot = moving([[0.5, offset]] * 5)                   # beside the straight line to the goal (3, 0)
     assert robot.decide() is None
@@ -314,7 +321,8 @@ def test_moving_returns_within_the_corridor_ahead_make_the_robot_yield_with_no_a
         assert robot.monitor.yielding.closest_m == pytest.approx(math.hypot(0.5, offset))
 
 
-@pytest.mark.parametrize('x, yields', [(0.8 + 0.45 - 1e-6, True), (0.8 + 0.45 + 1e-6, False)])
+@pytest.mark.parametrize('x, yields', [(CONFIG.yield_distance_m + CONFIG.yield_corridor_m - 1e-6, True),
+                                       (CONFIG.yield_distance_m + CONFIG.yield_corridor_m + 1e-6, False)])
 def test_the_way_ahead_ends_yield_distance_along_the_route(x, yields):
     robot = moving([[x, 0.0]] * 5)
     assert robot.decide() is None
@@ -355,7 +363,7 @@ def test_moving_returns_do_not_invalidate_the_path():
     robot = exact([[0.3, 0.0]] * 5)                        # the first alert; 0.30 m from the path: kept
     assert robot.decide(t=10.0) is not None
     robot.monitor.path_received([(0.0, 0.0), (0.0, 2.0)])
-    robot.map.add([[0.15, 1.5]] * 3, moving=True)          # 0.15 m from the path, 1.5 m ahead: beyond the way
+    robot.map.add([[0.15, 1.9]] * 3, moving=True)          # 0.15 m from the path, 1.9 m ahead: beyond the way
     assert robot.decide(pose=(0.0, 0.0, math.pi / 2), goal=(0.0, 2.0), t=12.0) is None
     assert robot.monitor.yielding is None and robot.monitor.state == FOLLOWING
     robot.map.moving[-3:] = False

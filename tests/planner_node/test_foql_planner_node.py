@@ -254,14 +254,35 @@ def test_an_alert_from_before_the_goal_is_ignored(planner, ros_graph):
     assert not planner.stats
 
 
-def test_an_enclosed_robot_ends_the_mission_as_unreachable(planner, ros_graph):
+def test_an_enclosed_robot_ends_the_mission_as_unreachable_after_no_path_timeout_s(ros_graph):
+    planner = Planner(ros_graph, 'no_path_timeout_s:=1.5')
     planner.send_goal(2.0, 0.0)
+    began = ros_graph.node.get_clock().now()
     planner.send_alert(pole_outline(0.2, 0.0, radius=0.5, count=64))  # the robot is safe inside, the target outside
     ros_graph.spin_until(lambda: planner.statuses[-1].status == GoalStatus.UNREACHABLE, 60.0, 'UNREACHABLE')
+    waited = (ros_graph.node.get_clock().now() - began).nanoseconds * 1e-9
     status = planner.statuses[-1]
-    assert 'no safe path' in status.reason
+    assert 'no safe path for' in status.reason and 'no_path_timeout_s = 1.5 s' in status.reason
+    assert waited >= 1.5 - 0.1, waited            # it waited (the probe's clock: up to a tick early)
     assert (status.goal.pose.position.x, status.goal.header.stamp) == (2.0, planner.goals[-1].header.stamp)
     assert all(len(p.poses) == 0 for p in planner.paths)  # never a path into the cage wall
+
+
+def test_a_gap_that_clears_before_no_path_timeout_s_gives_a_path(ros_graph):
+    """A person standing in the only gap: no path for now, the robot stands; the monitor raises the alert again
+    with what it sees then, and the way round is planned."""
+    planner = Planner(ros_graph, 'no_path_timeout_s:=30.0')
+    planner.send_goal(2.0, 0.0)
+    angles = np.linspace(0.6, 2 * np.pi - 0.6, 120)                  # a ring round the robot, its gap toward +x
+    wall = np.column_stack([0.2 + 0.9 * np.cos(angles), 0.9 * np.sin(angles)])
+    person = pole_outline(1.1, 0.0, radius=0.15)                       # in the gap
+    planner.send_alert(np.vstack([wall, person]))
+    ros_graph.spin_until(lambda: planner.log_count('the robot stands and plans again on the next alert') > 0, 30.0,
+                         'the wait')
+    assert all(len(p.poses) == 0 for p in planner.paths)           # no path into the person
+    planner.send_alert(wall)                                        # the person has gone
+    ros_graph.spin_until(lambda: any(len(p.poses) for p in planner.paths), 30.0, 'a path through the gap')
+    assert planner.statuses[-1].status == GoalStatus.ACCEPTED
 
 
 def test_a_goal_blocked_for_the_timeout_is_unreachable(ros_graph):

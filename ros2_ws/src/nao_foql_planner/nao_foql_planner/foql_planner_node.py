@@ -19,7 +19,9 @@ returns, serves the goal checks, where that error only makes them stricter.
 Honest ends. The goal is declared UNREACHABLE on /foql/goal_status (the
 controller stands, bringup exits 3) when the goal lies in the danger area of
 known obstacles for goal_blocked_timeout_s, when the referee proves that no safe
-path exists on the board, when the learner finds no safe path in
+path exists on the boards of every alert for no_path_timeout_s (the robot stands
+meanwhile, and the monitor raises its alert again: someone standing in the only
+gap may move on), when the learner finds no safe path in
 LEARNER_ATTEMPTS tries, or when the robot makes no progress (progress.py). A
 robot that the controller says is at the goal (/fpi/error goal_reached, for the
 goal in force) owes no progress.
@@ -99,6 +101,9 @@ SPECS = [
                     'goal arriving again [m]', runtime=True, low=0.0001, high=1.0),
     parameters.Spec('goal_blocked_timeout_s', 3.0, 'the goal lying in the danger area this long ends the '
                     'mission as unreachable [s]', runtime=True, low=0.0, high=600.0),
+    parameters.Spec('no_path_timeout_s', 15.0, 'plans finding no safe path for this long end the mission as '
+                    'unreachable; before, the robot stands and the monitor raises its alert again (something in the '
+                    'way may move) [s]', runtime=True, low=0.0, high=600.0),
     parameters.Spec('progress_timeout_s', 40.0, 'walking time without progress along the route after which '
                     'the goal is unreachable [s]', runtime=True, low=1.0, high=3600.0),
     parameters.Spec('progress_min_improvement_m', 0.1, 'a drop of the distance to the goal by this much is '
@@ -143,6 +148,7 @@ class Settings:
     use_landmarks: bool
     landmark_radius: float
     goal_blocked_timeout_s: float
+    no_path_timeout_s: float
     planner: PlannerConfig
     goals: GoalRules
     progress: ProgressRules
@@ -156,6 +162,7 @@ class Settings:
                    path_smoothing=values['path_smoothing'], corner_radius_m=values['corner_radius_m'],
                    use_landmarks=values['use_landmarks'], landmark_radius=values['landmark_radius'],
                    goal_blocked_timeout_s=values['goal_blocked_timeout_s'],
+                   no_path_timeout_s=values['no_path_timeout_s'],
                    planner=planner,
                    goals=GoalRules(max_distance_m=values['max_goal_distance_m'],
                                    safe_distance_m=planner.safe_distance_m,
@@ -178,6 +185,7 @@ class FoqlPlannerNode(Node):
         self.progress = None
         self.route = None           # the avoidance path being followed for the goal in force, or None
         self.blocked_since = None   # when the goal was first seen in the danger area (node clock, s)
+        self.no_path = None         # (since when, why): plans for the goal in force find no safe path
         self.map_points = np.empty((0, 2))
         self.landmarks = np.empty((0, 2))
         self.plans = 0
@@ -285,7 +293,7 @@ class FoqlPlannerNode(Node):
             stamp = self.goal_stamp + rclpy.duration.Duration(nanoseconds=1)  # identities strictly increase
         cancelled = self.goal is not None and self.unreachable is None
         self.goal, self.goal_stamp, self.unreachable = np.asarray(goal, dtype=float), stamp, None
-        self.blocked_since, self.route = None, None
+        self.blocked_since, self.route, self.no_path = None, None, None
         self.progress = ProgressWatch(self.goal, self.settings.progress, self.now_s())
         if self.pose is not None:
             self.progress.update(self.pose[:2], route_remaining(self.pose[:2], None, self.goal), self.now_s())
@@ -336,6 +344,10 @@ class FoqlPlannerNode(Node):
                 return
         else:
             self.blocked_since = None
+        if self.no_path is not None and now - self.no_path[0] >= self.settings.no_path_timeout_s:
+            self.give_up(f'no safe path for {now - self.no_path[0]:.1f} s (no_path_timeout_s = '
+                         f'{self.settings.no_path_timeout_s:g} s): {self.no_path[1]}')
+            return
         if self.pose is not None and self.progress is not None:
             verdict = self.progress.verdict(now)
             if verdict:
@@ -423,6 +435,7 @@ class FoqlPlannerNode(Node):
             self.plans += 1
             self.stats_publisher.publish(stats)
             if result.success:
+                self.no_path = None
                 followed, smoothing = self.followed_path(result)
                 self.publish_path(result.path_xy, followed, alert.header.stamp)
                 self.route = followed
@@ -435,11 +448,27 @@ class FoqlPlannerNode(Node):
                     + (f'; {result.message}' if result.message else ''))
                 return
             if result.unreachable:
-                self.give_up(f'no safe path: {result.message}')
+                self.wait_for_a_path(f'no safe path: {result.message}')
                 return
             self.get_logger().warn(f'attempt {attempt + 1} of {LEARNER_ATTEMPTS}: {result.message}')
         self.give_up(f'the {self.settings.algorithm} learner found no safe path in {LEARNER_ATTEMPTS} attempts '
                      f'(one exists on the board)')
+
+    def wait_for_a_path(self, reason):
+        """No safe path on this board: the way may be blocked by something that moves on (a person in the only
+        gap). The robot stands (no path answers the alert), the monitor raises the alert again after its
+        plan_timeout_s with what it sees then, and the goal is given up once no_path_timeout_s has passed
+        without a path (watch_goal)."""
+        now = self.now_s()
+        since = now if self.no_path is None else self.no_path[0]
+        self.no_path = (since, reason)
+        if now - since >= self.settings.no_path_timeout_s:
+            self.give_up(f'no safe path for {now - since:.1f} s (no_path_timeout_s = '
+                         f'{self.settings.no_path_timeout_s:g} s): {reason}')
+            return
+        self.get_logger().warn(f'{reason}; the robot stands and plans again on the next alert, for up to '
+                               f'{self.settings.no_path_timeout_s - (now - since):.1f} s more',
+                               throttle_duration_sec=2.0)
 
     def on_plan_request(self, request, response):
         algorithm = request.algorithm or self.settings.algorithm

@@ -23,8 +23,11 @@ States, one goal at a time (the goal in force on /foql/goal):
   (a "known" cell of the map) only within the safe distance, so the robot
   rejoining its course next to the obstacle it just avoided does not start
   another plan.
-- awaiting_plan: an alert was raised; no new one until its path arrives (or
-  `plan_timeout_s` passes, in case the alert was lost: then walking again).
+- awaiting_plan: an alert was raised; no new one until its path arrives. If
+  none has come after `plan_timeout_s` (the alert was lost, or the planner
+  found no safe path for now: a person standing in the only gap), the alert is
+  raised again with the map's points as they are then, so the planner plans
+  on what has moved since.
 - following: an avoidance path is followed. A new obstacle (points not known)
   ahead triggers at the trigger distance, as when walking: on a long course the
   avoidance of one obstacle leads toward the next, and waiting for the safe
@@ -63,12 +66,13 @@ class MonitorConfig:
     same_obstacle_radius: float = 0.15  # a return this close to a reported cell is a known obstacle [m]
     path_clearance: float = 0.30     # map points closer than this to the rest of the path invalidate it [m]
     path_end_tolerance: float = 0.15  # the path is finished when the robot is this close to its end [m]
-    plan_timeout_s: float = 10.0     # an alert unanswered this long is raised again [s]
+    plan_timeout_s: float = 2.0      # an alert unanswered this long is raised again, with the map as it is then [s]
     min_replan_interval_s: float = 0.5  # a new alert (a replan) waits this long after the last one [s]
     moved_in_scans: int = 30         # a return that moved into seen free space is a moving one this many scans
     moving_apart_m: float = 0.15     # ... unless an older return lies this close to it (a static object's far side)
     yield_distance_m: float = 0.8    # moving returns near the route's next this many metres make the robot yield
-    yield_corridor_m: float = 0.45   # ... when closer to it than this [m]
+    yield_corridor_m: float = 0.8    # ... when closer to it than this: a body at 0.3 m/s needs 1.2 s from there to
+                                     # come within 0.45 m, the robot stops before it can be in its lane [m]
     yield_min_points: int = 5        # ... and at least this many (a static room's far sides gave up to 4)
     yield_release_s: float = 0.5     # the robot walks on once the way has been clear of them this long [s]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
@@ -235,13 +239,14 @@ class ObstacleMonitor:
             raise ValueError(f'pose must be finite, got {pose!r}')
         if self.state == HOLDING:
             return None
+        unanswered = None
         if self.state == AWAITING_PLAN:
             if t - self._alert_time <= config.plan_timeout_s:
                 return None
-            self.state = WALKING  # the alert got no answer: look again
+            unanswered = t - self._alert_time
         robot_xy = np.asarray(pose[:2], dtype=float)
-        moving = self.map.moved_in_points(robot_xy, config.perception_radius, config.moved_in_scans,
-                                          config.moving_apart_m)
+        reach = max(config.perception_radius, config.yield_distance_m + config.yield_corridor_m)
+        moving = self.map.moved_in_points(robot_xy, reach, config.moved_in_scans, config.moving_apart_m)
         in_way = self._yield(robot_xy, goal_xy, moving)
         if in_way is not None:
             self._in_way = (t, in_way)
@@ -262,6 +267,14 @@ class ObstacleMonitor:
             threshold = np.where(known, config.safe_distance, config.trigger_distance)
         close = int(np.count_nonzero(ahead & (distances <= threshold)))
         blocking = self._path_violations(np.asarray(pose[:2], dtype=float)) if self.state == FOLLOWING else 0
+        if unanswered is not None:
+            self.map.mark_reported(pose[:2], config.perception_radius)
+            self._alert_time = self._last_alert_t = t
+            return Alert(d_ro=float(distances[ahead].min()) if ahead.any() else
+                         (float(distances.min()) if len(distances) else math.inf),
+                         beams_in_range=close, obstacle_points=points_map,
+                         reason=f'no plan {unanswered:.1f} s after the alert (plan_timeout_s = '
+                                f'{config.plan_timeout_s:g} s): raised again with the map as it is now')
         if max(close, blocking) < config.min_beams:
             return None
         if (self.state == FOLLOWING and self._last_alert_t is not None
