@@ -378,3 +378,24 @@ def test_the_robot_walks_on_once_the_way_has_been_clear_for_yield_release_s(clea
     robot.map.points[:] = [5.0, 5.0]                       # gone
     robot.decide(t=1.0 + clear_for)
     assert (robot.monitor.yielding is not None) == yielding
+
+
+def body_at(offset, t, robot):
+    """The ExactMap holds only a moving body's 5 returns, offset beside the straight way ahead at x = 0.5."""
+    robot.map.points, robot.map.reported, robot.map.moving = (np.array([[0.5, offset]] * 5), np.zeros(5, bool),
+                                                              np.ones(5, bool))
+    robot.decide(t=t)
+    return robot.monitor.yielding
+
+
+@pytest.mark.parametrize('before, now, yields', [
+    (0.7 + CONFIG.approach_margin_m + 1e-6, 0.7, True),    # coming closer by more than the margin
+    (0.7 + CONFIG.approach_margin_m - 1e-6, 0.7, False),   # less: standing or walking along the way
+    (0.6, 0.7, False),                                     # walking away
+    (0.5, CONFIG.approach_corridor_m, False),              # coming closer, but not yet within the corridor
+])
+def test_a_body_coming_closer_within_approach_corridor_makes_the_robot_yield(before, now, yields):
+    robot = moving([[0.5, before]] * 5)
+    assert body_at(before, 1.0, robot) is None
+    body_at(now, 1.0 + CONFIG.approach_window_s / 2, robot)    # too recent to compare with
+    assert (body_at(now, 1.0 + CONFIG.approach_window_s, robot) is not None) == yields

@@ -46,6 +46,7 @@ where a person is now leads into where they will be (docs/planner.md).
 A new goal resets everything to walking and forgets which cells were known,
 so no state left from the old goal can blind the monitor.
 """
+import collections
 import math
 from dataclasses import dataclass
 
@@ -71,8 +72,11 @@ class MonitorConfig:
     moved_in_scans: int = 30         # a return that moved into seen free space is a moving one this many scans
     moving_apart_m: float = 0.15     # ... unless an older return lies this close to it (a static object's far side)
     yield_distance_m: float = 0.8    # moving returns near the route's next this many metres make the robot yield
-    yield_corridor_m: float = 0.8    # ... when closer to it than this: a body at 0.3 m/s needs 1.2 s from there to
-                                     # come within 0.45 m, the robot stops before it can be in its lane [m]
+    yield_corridor_m: float = 0.45   # ... when closer to it than this [m]
+    approach_corridor_m: float = 0.8  # ... or closer than this and coming closer: a body at 0.3 m/s needs 1.2 s
+                                      # from there to be within 0.45 m, and the robot stops before its lane [m]
+    approach_window_s: float = 0.3   # coming closer: nearer than this long ago by approach_margin_m [s]
+    approach_margin_m: float = 0.03  # (a walker at 0.3 m/s: 0.09 m in the window; return noise about 0.01 m)
     yield_min_points: int = 5        # ... and at least this many (a static room's far sides gave up to 4)
     yield_release_s: float = 0.5     # the robot walks on once the way has been clear of them this long [s]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
@@ -82,7 +86,8 @@ class MonitorConfig:
     def __post_init__(self):
         for name in ('trigger_distance', 'safe_distance', 'perception_radius', 'same_obstacle_radius',
                      'path_clearance', 'path_end_tolerance', 'plan_timeout_s', 'min_replan_interval_s',
-                     'yield_distance_m', 'yield_corridor_m', 'yield_release_s', 'moving_apart_m'):
+                     'yield_distance_m', 'yield_corridor_m', 'yield_release_s', 'moving_apart_m',
+                     'approach_corridor_m', 'approach_window_s', 'approach_margin_m'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
                                                                                      and value > 0.0):
@@ -90,6 +95,9 @@ class MonitorConfig:
         if self.safe_distance > self.trigger_distance:
             raise ValueError(f'safe_distance ({self.safe_distance}) must not exceed trigger_distance '
                              f'({self.trigger_distance})')
+        if self.approach_corridor_m < self.yield_corridor_m:
+            raise ValueError(f'approach_corridor_m ({self.approach_corridor_m}) must be >= yield_corridor_m '
+                             f'({self.yield_corridor_m})')
         if self.perception_radius < self.trigger_distance:
             raise ValueError(f'perception_radius ({self.perception_radius}) must be >= trigger_distance '
                              f'({self.trigger_distance})')
@@ -151,6 +159,7 @@ class ObstacleMonitor:
         self.deferred = None        # why the last update raised no alert although it would have (replan cap)
         self.yielding = None        # Yield while moving returns are in the way ahead, else None
         self._in_way = None         # (t, Yield) of the last scan that found them in the way
+        self._gaps = collections.deque()  # (t, gap): how near moving returns came to the way ahead, recently
 
     def new_goal(self):
         """A new goal is in force: forget the plan, the alert awaited and which obstacles were known."""
@@ -158,6 +167,7 @@ class ObstacleMonitor:
         self._path = np.empty((0, 2))
         self._alert_time = self._last_alert_t = None
         self._in_way = None
+        self._gaps.clear()
         self.map.clear_reported()
 
     def hold(self):
@@ -203,24 +213,36 @@ class ObstacleMonitor:
             return np.vstack([self._path, goal])
         return np.vstack([np.asarray(robot_xy, dtype=float).reshape(1, 2), goal])
 
-    def _yield(self, robot_xy, goal_xy, moving):
-        """A Yield if at least yield_min_points moving returns lie ahead within yield_corridor_m of the route's next
-        yield_distance_m (ahead: beyond the robot's foot on the route; something behind or beside it is not in
-        its way)."""
+    def _yield(self, robot_xy, goal_xy, moving, t):
+        """A Yield if at least yield_min_points moving returns lie ahead (beyond the robot's foot on its route:
+        something behind or beside it is not in its way) within yield_corridor_m of the route's next
+        yield_distance_m, or within approach_corridor_m while coming closer (the gap, the yield_min_points-th
+        smallest distance, fell by approach_margin_m over approach_window_s). A body walking away from the way,
+        or along it at a distance, is let be: yielding to every body near the way kept the robot standing for
+        good on patrol."""
         config = self.config
-        if goal_xy is None or not len(moving):
+        gap, distances = math.inf, np.full(len(moving), math.inf)
+        ahead = (route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.yield_distance_m)
+                 if goal_xy is not None and len(moving) else np.empty((0, 2)))
+        if len(ahead) >= 2:
+            beyond = (moving - ahead[0]) @ (ahead[1] - ahead[0]) > 0.0
+            distances[beyond] = polyline_distances(moving[beyond], ahead)
+            if np.count_nonzero(beyond) >= config.yield_min_points:
+                gap = float(np.partition(distances, config.yield_min_points - 1)[config.yield_min_points - 1])
+        # the reference: the newest gap at least approach_window_s old
+        while len(self._gaps) > 1 and self._gaps[1][0] <= t - config.approach_window_s:
+            self._gaps.popleft()
+        earlier = self._gaps[0] if self._gaps and self._gaps[0][0] <= t - config.approach_window_s else None
+        approaching = earlier is not None and gap < earlier[1] - config.approach_margin_m
+        self._gaps.append((t, gap))
+        corridor = config.approach_corridor_m if approaching else config.yield_corridor_m
+        if not gap < corridor:
             return None
-        ahead = route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.yield_distance_m)
-        if len(ahead) < 2:
-            return None
-        direction = ahead[1] - ahead[0]
-        beyond = (moving - ahead[0]) @ direction > 0.0
-        in_way = beyond & (polyline_distances(moving, ahead) < config.yield_corridor_m)
+        in_way = distances < corridor
         count = int(np.count_nonzero(in_way))
-        if count < config.yield_min_points:
-            return None
         closest = float(np.hypot(*(moving[in_way] - robot_xy).T).min())
-        return Yield(count, closest, f'{count} moving returns within {config.yield_corridor_m:g} m of the next '
+        how = 'coming closer, ' if approaching else ''
+        return Yield(count, closest, f'{count} moving returns {how}within {corridor:g} m of the next '
                                      f'{config.yield_distance_m:g} m of the route (nearest {closest:.2f} m): '
                                      f'standing until they have passed')
 
@@ -245,9 +267,9 @@ class ObstacleMonitor:
                 return None
             unanswered = t - self._alert_time
         robot_xy = np.asarray(pose[:2], dtype=float)
-        reach = max(config.perception_radius, config.yield_distance_m + config.yield_corridor_m)
+        reach = max(config.perception_radius, config.yield_distance_m + config.approach_corridor_m)
         moving = self.map.moved_in_points(robot_xy, reach, config.moved_in_scans, config.moving_apart_m)
-        in_way = self._yield(robot_xy, goal_xy, moving)
+        in_way = self._yield(robot_xy, goal_xy, moving, t)
         if in_way is not None:
             self._in_way = (t, in_way)
         if self._in_way is not None and 0.0 <= t - self._in_way[0] < config.yield_release_s:

@@ -108,6 +108,12 @@ def _specs():
                         low=0.01, high=10.0),
         parameters.Spec('yield_corridor_m', monitor.yield_corridor_m, '... when closer to the route than this '
                         '[m]', runtime=True, low=0.01, high=5.0),
+        parameters.Spec('approach_corridor_m', monitor.approach_corridor_m, '... or closer than this and coming '
+                        'closer [m]', runtime=True, low=0.01, high=5.0),
+        parameters.Spec('approach_window_s', monitor.approach_window_s, 'coming closer: nearer than this long ago '
+                        '[s] ...', runtime=True, low=0.01, high=10.0),
+        parameters.Spec('approach_margin_m', monitor.approach_margin_m, '... by this much [m]', runtime=True,
+                        low=0.001, high=5.0),
         parameters.Spec('yield_release_s', monitor.yield_release_s, 'the robot walks on once the way has been '
                         'clear of moving returns this long [s]', runtime=True, low=0.01, high=60.0),
         parameters.Spec('pose_timeout', 0.5, 'a scan whose pose has not come within this is dropped [s]',
