@@ -344,9 +344,7 @@ class FoqlPlannerNode(Node):
                 return
         else:
             self.blocked_since = None
-        if self.no_path is not None and now - self.no_path[0] >= self.settings.no_path_timeout_s:
-            self.give_up(f'no safe path for {now - self.no_path[0]:.1f} s (no_path_timeout_s = '
-                         f'{self.settings.no_path_timeout_s:g} s): {self.no_path[1]}')
+        if self.gave_up_waiting_for_a_path(now):
             return
         if self.pose is not None and self.progress is not None:
             verdict = self.progress.verdict(now)
@@ -462,13 +460,19 @@ class FoqlPlannerNode(Node):
         now = self.now_s()
         since = now if self.no_path is None else self.no_path[0]
         self.no_path = (since, reason)
-        if now - since >= self.settings.no_path_timeout_s:
-            self.give_up(f'no safe path for {now - since:.1f} s (no_path_timeout_s = '
-                         f'{self.settings.no_path_timeout_s:g} s): {reason}')
+        if self.gave_up_waiting_for_a_path(now):
             return
         self.get_logger().warn(f'{reason}; the robot stands and plans again on the next alert, for up to '
                                f'{self.settings.no_path_timeout_s - (now - since):.1f} s more',
                                throttle_duration_sec=2.0)
+
+    def gave_up_waiting_for_a_path(self, now):
+        """Give the goal up if no plan has found a safe path for no_path_timeout_s; whether it was."""
+        if self.no_path is None or now - self.no_path[0] < self.settings.no_path_timeout_s:
+            return False
+        self.give_up(f'no safe path for {now - self.no_path[0]:.1f} s (no_path_timeout_s = '
+                     f'{self.settings.no_path_timeout_s:g} s): {self.no_path[1]}')
+        return True
 
     def on_plan_request(self, request, response):
         algorithm = request.algorithm or self.settings.algorithm

@@ -191,19 +191,24 @@ class ObstacleMonitor:
             return True
         return False
 
-    def _path_violations(self, robot_xy):
-        """Map points (moving ones aside) within path_clearance of the path from the robot's foot on it on
-        (segments, not waypoints: a smoothed path's segments are long)."""
+    def _path_reach(self, robot_xy):
+        """How far from the robot the rest of the path's clearance reaches (0 without a path)."""
+        if self.state != FOLLOWING or not len(self._path):
+            return 0.0
+        rest = rest_of_path(self._path, robot_xy)
+        return float(np.linalg.norm(rest - robot_xy, axis=1).max()) + self.config.path_clearance
+
+    def _path_violations(self, robot_xy, reach, moving):
+        """Map points (the moving ones aside) within path_clearance of the path from the robot's foot on it
+        on (segments, not waypoints: a smoothed path's segments are long); reach from _path_reach."""
         if not len(self._path):
             return 0
-        rest = rest_of_path(self._path, robot_xy)
-        reach = float(np.linalg.norm(rest - robot_xy, axis=1).max()) + self.config.path_clearance
         points = self.map.occupied_points(robot_xy, reach)
-        moving = self.map.moved_in_points(robot_xy, reach, self.config.moved_in_scans, self.config.moving_apart_m)
         if len(moving) and len(points):
             points = points[~_rows_in(points, moving)]
         if not len(points):
             return 0
+        rest = rest_of_path(self._path, robot_xy)
         return int(np.count_nonzero(polyline_distances(points, rest) < self.config.path_clearance))
 
     def route(self, robot_xy, goal_xy):
@@ -267,7 +272,9 @@ class ObstacleMonitor:
                 return None
             unanswered = t - self._alert_time
         robot_xy = np.asarray(pose[:2], dtype=float)
-        reach = max(config.perception_radius, config.yield_distance_m + config.approach_corridor_m)
+        path_reach = self._path_reach(robot_xy)
+        # one query serves the yield, the trigger and the path check
+        reach = max(config.perception_radius, config.yield_distance_m + config.approach_corridor_m, path_reach)
         moving = self.map.moved_in_points(robot_xy, reach, config.moved_in_scans, config.moving_apart_m)
         in_way = self._yield(robot_xy, goal_xy, moving, t)
         if in_way is not None:
@@ -288,13 +295,12 @@ class ObstacleMonitor:
         else:
             threshold = np.where(known, config.safe_distance, config.trigger_distance)
         close = int(np.count_nonzero(ahead & (distances <= threshold)))
-        blocking = self._path_violations(np.asarray(pose[:2], dtype=float)) if self.state == FOLLOWING else 0
+        blocking = self._path_violations(robot_xy, path_reach, moving) if self.state == FOLLOWING else 0
+        d_ro = float((distances[ahead] if ahead.any() else distances).min(initial=math.inf))
         if unanswered is not None:
             self.map.mark_reported(pose[:2], config.perception_radius)
             self._alert_time = self._last_alert_t = t
-            return Alert(d_ro=float(distances[ahead].min()) if ahead.any() else
-                         (float(distances.min()) if len(distances) else math.inf),
-                         beams_in_range=close, obstacle_points=points_map,
+            return Alert(d_ro=d_ro, beams_in_range=close, obstacle_points=points_map,
                          reason=f'no plan {unanswered:.1f} s after the alert (plan_timeout_s = '
                                 f'{config.plan_timeout_s:g} s): raised again with the map as it is now')
         if max(close, blocking) < config.min_beams:
@@ -315,9 +321,7 @@ class ObstacleMonitor:
                   f'{blocking} obstacle points within {config.path_clearance:g} m of the rest of the path')
         self.map.mark_reported(pose[:2], config.perception_radius)
         self.state, self._path, self._alert_time, self._last_alert_t = AWAITING_PLAN, np.empty((0, 2)), t, t
-        return Alert(d_ro=float(distances[ahead].min()) if ahead.any() else float(distances.min()),
-                     beams_in_range=max(close, blocking), obstacle_points=points_map, reason=reason)
-
+        return Alert(d_ro=d_ro, beams_in_range=max(close, blocking), obstacle_points=points_map, reason=reason)
 
 
 def _rows_in(points, subset):
