@@ -8,6 +8,7 @@ process outlives its test. Waiting is always
 on a condition (discovery, a message count) with a timeout, never a fixed sleep.
 """
 import fcntl
+import itertools
 import os
 import signal
 import subprocess
@@ -26,10 +27,17 @@ DOMAIN_IDS = range(1, 101)
 _LOCK_DIR = Path(tempfile.gettempdir()) / 'nao_foql_domains'
 
 
+_claims = itertools.count()
+
+
 def claim_domain_id():
-    """Return (domain_id, lock_file) for a domain id no other process on this machine holds."""
+    """Return (domain_id, lock_file) for a domain id no other process on this machine holds.
+
+    Each claim of a process starts one domain further on: the tests of one pytest process claimed the same
+    domain one after another, and a node of the previous test still in the graph's discovery data (the rogue
+    /scan publishers of the fastslam_node tests) showed up in the next one's publisher counts."""
     _LOCK_DIR.mkdir(exist_ok=True)
-    start = os.getpid() % len(DOMAIN_IDS)
+    start = (os.getpid() + next(_claims)) % len(DOMAIN_IDS)
     for offset in range(len(DOMAIN_IDS)):
         domain_id = DOMAIN_IDS[(start + offset) % len(DOMAIN_IDS)]
         lock_file = open(_LOCK_DIR / f'{domain_id}.lock', 'w')
