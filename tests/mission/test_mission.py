@@ -5,6 +5,7 @@ as fast as the graph allows (lockstep). The test's probe node listens like a use
 it subscribes to /foql/path only after the plan was made (a late subscriber).
 """
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -46,8 +47,10 @@ def test_paper_scenario_reaches_the_goal_with_each_learner(ros_graph, tmp_path, 
     if algorithm == 'foql':
         flags += ['--record', str(record)]
     bringup = start_bringup(ros_graph, tmp_path, *flags)
-    # Once bringup's progress line counts a plan, subscribe like a user's late `ros2 topic echo`.
-    ros_graph.spin_until(lambda: 'plans=1' in bringup.log_tail(), 120.0, 'bringup reporting the first plan')
+    # Once bringup's progress line counts a plan, subscribe like a user's late `ros2 topic echo`. A line comes
+    # every 2 s of wall time, so the count it shows may already be 2 (a replan), never only 1 (seen in CI).
+    ros_graph.spin_until(lambda: re.search(r'plans=[1-9]', bringup.log_tail()), 120.0,
+                         'bringup reporting a plan')
     late = ros_graph.wait_for_messages('/foql/path', PathMsg, qos=LATCHED, timeout=20.0)[0]
     late_raw = ros_graph.wait_for_messages('/foql/path_raw', PathMsg, qos=LATCHED, timeout=20.0)[0]
     assert late.header.frame_id == late_raw.header.frame_id == 'map' and late.header.stamp == late_raw.header.stamp
@@ -82,9 +85,10 @@ def assert_recording_holds(path, topics):
 
 def assert_no_stop_while_avoiding(path):
     """From the avoidance path's arrival to the goal the true pose never stands still (the paper's tracker
-    stopped at the checkerboard's corners): every footstep (0.5 s of sim time) moves the robot at least 1 cm,
-    but the first second (it may turn toward the path) and the last (it slows onto the goal). At a tight
-    corner it slows to about 0.036 m/s while it turns (1.8 cm in a footstep, seen once); standing moves it 0."""
+    stopped at the checkerboard's corners): every footstep (0.5 s of sim time) moves the robot at least 1 cm
+    or turns it at least 0.05 rad, but the first second and the last (it slows onto the goal). At a tight
+    corner it slows to about 0.036 m/s while it turns (1.8 cm in a footstep, seen once); turning toward the
+    path it moved 8 mm in a footstep once (CI); standing moves and turns it 0."""
     from rosbags.highlevel import AnyReader
     with AnyReader([path]) as reader:
         wanted = [c for c in reader.connections if c.topic in ('/foql/path', '/sim/ground_truth')]
@@ -95,15 +99,20 @@ def assert_no_stop_while_avoiding(path):
             if connection.topic == '/foql/path' and len(message.poses) and path_at is None:
                 path_at = t
             elif connection.topic == '/sim/ground_truth':
-                truth.append((t, message.pose.pose.position.x, message.pose.pose.position.y))
+                q = message.pose.pose.orientation
+                yaw = np.arctan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+                truth.append((t, message.pose.pose.position.x, message.pose.pose.position.y, yaw))
     truth = np.array(truth)
     assert path_at is not None
     goal = np.array([2.0, 0.0])
-    arrived = truth[np.flatnonzero(np.hypot(*(truth[:, 1:] - goal).T) < 0.15)[0], 0]
+    arrived = truth[np.flatnonzero(np.hypot(*(truth[:, 1:3] - goal).T) < 0.15)[0], 0]
     samples = np.arange(path_at + 1.0, arrived - 1.0, 0.5)
-    positions = truth[np.searchsorted(truth[:, 0], samples), 1:]
-    steps = np.hypot(*np.diff(positions, axis=0).T)
-    assert steps.min() >= 0.01, f'the robot stood still while avoiding: {np.round(steps, 3).tolist()}'
+    poses = truth[np.searchsorted(truth[:, 0], samples), 1:]
+    steps = np.hypot(*np.diff(poses[:, :2], axis=0).T)
+    turns = np.abs(np.angle(np.exp(1j * np.diff(poses[:, 2]))))
+    stood = (steps < 0.01) & (turns < 0.05)
+    assert not stood.any(), (f'the robot stood still while avoiding, at {samples[1:][stood].round(1).tolist()} s: '
+                             f'steps {np.round(steps, 3).tolist()}, turns {np.round(turns, 3).tolist()}')
 
 
 @pytest.mark.slow
