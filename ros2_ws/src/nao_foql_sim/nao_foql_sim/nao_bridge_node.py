@@ -15,6 +15,7 @@ the start-up (or the link fails), 0 after a normal shutdown.
 """
 from dataclasses import fields
 import math
+import os
 import sys
 
 import rclpy
@@ -237,6 +238,21 @@ class NaoBridgeNode(Node):
 
 
 def main(args=None):
+    """Run the bridge; leave the process without finalizing the interpreter.
+
+    libqi's worker threads outlive the closed session and still hold Python objects. At interpreter
+    finalization a thread of theirs that takes the GIL is ended by pthread_exit, whose forced unwind their
+    catch-all swallows, and glibc aborts the process ("FATAL: exception not rethrown", exit -6: 4 of 20 runs
+    of the bridge's tests in tests/sim_node/test_node_shutdown.py, 0 of 15 since). Everything that needs
+    closing (the robot stopped, the session, the node, the ROS context, its logging and shared memory) is
+    closed by then."""
+    exit_code = run(args)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(exit_code)
+
+
+def run(args=None):
     stop = StopSignals()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
