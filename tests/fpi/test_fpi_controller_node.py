@@ -184,17 +184,45 @@ def test_it_stands_while_the_monitor_says_yield_and_walks_on_when_it_stops_sayin
     controller.wait_for_command(forward, 'walking on after the yield')
 
 
+def test_a_second_yield_publisher_saying_walk_with_newer_stamps_cannot_release_the_yield(controller, ros_graph):
+    from nao_foql_msgs.msg import Yield
+    monitor = ros_graph.node.create_publisher(Yield, '/foql/yield', 10)
+    rogue = ros_graph.node.create_publisher(Yield, '/foql/yield', 10)
+    ros_graph.spin_until(lambda: monitor.get_subscription_count() > 0 and rogue.get_subscription_count() > 0,
+                         30.0, 'the controller on /foql/yield')
+    controller.send_goal(2.0, 0.0)
+    controller.wait_for_command(forward, 'a forward command')
+    saying = {'monitor': True}
+
+    def verdicts():
+        now = controller.now()
+        if saying['monitor']:
+            msg = Yield(yielding=True)
+            msg.header.frame_id, msg.header.stamp = 'map', now
+            monitor.publish(msg)
+        msg = Yield(yielding=False)          # "walk", always the newest stamp
+        msg.header.frame_id, msg.header.stamp = 'map', at(now.sec + now.nanosec * 1e-9 + 0.05)
+        rogue.publish(msg)
+    timer = ros_graph.node.create_timer(0.1, verdicts)
+    ros_graph.spin_until(lambda: '2 publishers on /foql/yield' in controller.log(), 10.0, 'the warning')
+    assert controller.standing(count=20)
+    saying['monitor'] = False                # the monitor's release: the robot walks on
+    controller.wait_for_command(forward, 'walking on after the release')
+    ros_graph.node.destroy_timer(timer)
+
+
 def test_a_new_goal_drops_the_avoidance_path_at_once(controller, ros_graph):
     goal = controller.send_goal(2.0, 0.0)
     controller.send_path([(0.0, 0.1 * k) for k in range(6)], stamp=goal.header.stamp)
     controller.wait_for_command(lambda c: c.linear.y > 0.01 or c.angular.z > 0.05, 'the avoidance path (left)')
     controller.send_goal(0.0, -2.0)  # to the right: the avoidance path to the left no longer matters
-    ros_graph.spin_until(lambda: 'new goal (0.00, -2.00)' in controller.log(), 10.0, 'the new goal taken')
-    controller.commands.clear()
-    ros_graph.spin_until(lambda: len(controller.commands) >= 10, 10.0, '10 commands')
-    assert not any(c.linear.y > 0.005 or c.angular.z > 0.01 for c in controller.commands), 'still going left'
-    assert any(c.linear.y < -0.01 or c.angular.z < -0.05 for c in controller.commands)
-    ros_graph.spin_until(lambda: controller.errors and controller.errors[-1].goal.y == -2.0, 10.0, 'the new goal')
+    # Every command computed for the new goal (its /fpi/error names the goal: a command of the old one still on
+    # its way to a loaded probe is not one of them)
+    ros_graph.spin_until(lambda: sum(e.goal.y == -2.0 for e in controller.errors) >= 10, 10.0,
+                         '10 commands for the new goal')
+    commands = [e.command for e in controller.errors if e.goal.y == -2.0]
+    assert not any(c.linear.y > 0.005 or c.angular.z > 0.01 for c in commands), 'still going left'
+    assert any(c.linear.y < -0.01 or c.angular.z < -0.05 for c in commands)
 
 
 def test_paths_and_alerts_stamped_before_the_goal_are_ignored(controller, ros_graph):

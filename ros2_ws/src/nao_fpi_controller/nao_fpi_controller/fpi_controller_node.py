@@ -16,7 +16,8 @@ belong to an older goal and are ignored. After an obstacle alert the robot
 stands until the plan arrives. An empty path means "no avoidance path": the
 straight line. The robot stands while the goal is unreachable
 (/foql/goal_status), while the obstacle monitor says to yield to something
-moving in its way (/foql/yield, the newest scan's verdict) and while
+moving in its way (/foql/yield: the newest scan's verdict, and any yield heard
+within YIELD_HOLD_S whoever sent it, so a second publisher cannot release it) and while
 /slam/pose is older than `pose_timeout`.
 
 The command goes to /cmd_vel_nav, not to the robot: the safety stop
@@ -169,6 +170,7 @@ class FpiControllerNode(Node):
         self.checked_stamp = None   # the newest scan stamp the obstacle monitor has checked
         self.yield_stamp = None     # the newest scan stamp of /foql/yield, and whether it says stand
         self.yielding = False
+        self.yield_heard_at = None  # when (this node's clock) any message last said yield
         self.early = {}             # the newest alert and path not (yet) for the goal in force: they may
                                     # overtake /foql/goal on the way here, so they are looked at again
         self.cmd_publisher = self.create_publisher(Twist, self.settings.cmd_vel_topic, 10)
@@ -181,6 +183,7 @@ class FpiControllerNode(Node):
         self.create_subscription(Header, '/foql/monitor/checked', self.on_checked, 10)
         self.create_subscription(Yield, '/foql/yield', self.on_yield, 10)
         self.create_timer(1.0 / self.settings.tracker.rate_hz, self.on_timer)
+        self.create_timer(PUBLISHER_CHECK_PERIOD_S, self.check_yield_publishers)
 
     def apply_settings(self, settings, changed):
         self.settings = settings
@@ -215,8 +218,23 @@ class FpiControllerNode(Node):
 
     def on_yield(self, msg):
         stamp = Time.from_msg(msg.header.stamp)
+        if msg.yielding:
+            self.yield_heard_at = self.now_s()
         if self.yield_stamp is None or stamp > self.yield_stamp:
             self.yield_stamp, self.yielding = stamp, msg.yielding
+
+    def yield_heard_recently(self):
+        """A yield heard within YIELD_HOLD_S stands the robot, whatever newer verdicts say: rclpy does not say
+        which publisher sent a message, so a second publisher on /foql/yield saying "walk" with newer stamps
+        must not release the monitor's yield (any verdict that stands wins, as in the safety stop)."""
+        return self.yield_heard_at is not None and 0.0 <= self.now_s() - self.yield_heard_at < YIELD_HOLD_S
+
+    def check_yield_publishers(self):
+        publishers = self.get_publishers_info_by_topic('/foql/yield')
+        if len(publishers) > 1:
+            names = ', '.join(sorted(f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in publishers))
+            self.get_logger().warn(f'{len(publishers)} publishers on /foql/yield ({names}): any of them saying '
+                                   f'yield stands the robot', throttle_duration_sec=10.0)
 
     def on_checked(self, msg):
         stamp = Time.from_msg(msg.stamp)
@@ -339,7 +357,7 @@ class FpiControllerNode(Node):
                                    throttle_duration_sec=2.0)
             self.cmd_publisher.publish(stop)
             return
-        if not self.tracker.has_path or self.awaiting_plan or self.yielding:
+        if not self.tracker.has_path or self.awaiting_plan or self.yielding or self.yield_heard_recently():
             self.cmd_publisher.publish(stop)
             return
         try:
@@ -373,6 +391,11 @@ class FpiControllerNode(Node):
         msg.goal.x, msg.goal.y = float(self.goal[0]), float(self.goal[1])
         return msg
 
+
+YIELD_HOLD_S = 0.25
+"""A yield heard this recently stands the robot [s]: two and a half scans of the monitor, which says it with
+every scan; the robot walks on this much later than the monitor's release."""
+PUBLISHER_CHECK_PERIOD_S = 1.0
 
 SPIN_PERIOD_S = 0.1
 """The longest a stop signal waits to be noticed [s, wall]."""
