@@ -39,10 +39,10 @@ from foxglove_client import FoxgloveClient  # noqa: E402
 from mission_bench import percentile  # noqa: E402
 from process_guard import die_with_parent  # noqa: E402
 from progress_bars import progress  # noqa: E402
+from ros_domains import claim_domain_id  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 BRINGUP = REPO / 'scripts' / 'bringup.py'
-DOMAIN_ID = 31
 IDLE_S = 15.0
 CLIENT_S = 30.0
 SCAN_PUBLISHER = '''
@@ -104,13 +104,14 @@ def cpu_percent(pid, seconds, client=None, tick=None):
 
 def bench_live_view() -> dict:
     port = free_port()
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    with tempfile.TemporaryDirectory(prefix='nao_foql_live_view_bench_') as work:
+    domain_id, domain_lock = claim_domain_id()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    with domain_lock, tempfile.TemporaryDirectory(prefix='nao_foql_live_view_bench_') as work:
         run_dir = Path(work) / 'run'
         env['ROS_LOG_DIR'] = str(Path(work) / 'log')
         bringup = subprocess.Popen(
             [sys.executable, str(BRINGUP), '--quiet', '--foxglove', '--foxglove-port', str(port), '--domain-id',
-             str(DOMAIN_ID), '--real-time-factor', '1', '--run-dir', str(run_dir), '--timeout', '600'],
+             str(domain_id), '--real-time-factor', '1', '--run-dir', str(run_dir), '--timeout', '600'],
             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, preexec_fn=die_with_parent)
         scans = subprocess.Popen([sys.executable, '-c', SCAN_PUBLISHER], env=env, stdout=subprocess.DEVNULL,
                                  stderr=subprocess.DEVNULL, preexec_fn=die_with_parent)

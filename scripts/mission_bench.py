@@ -34,7 +34,6 @@ factor (`<scenario>.rtf<factor>.<variant>.<figure>`), the default `smoothed` non
 import argparse
 import concurrent.futures
 import json
-import os
 import queue
 import re
 import statistics
@@ -53,6 +52,7 @@ ensure_venv()
 from progress_bars import progress  # noqa: E402
 from nao_foql_planner.planning import PLANNERS as ALGORITHMS  # noqa: E402
 from nao_foql_sim.scenario import load_scenario, share_dir, shipped_scenarios  # noqa: E402
+from ros_domains import claim_domain_id  # noqa: E402
 from safe_path_limit import time_limit_s  # noqa: E402
 
 BRINGUP = Path(__file__).resolve().parent / 'bringup.py'
@@ -165,9 +165,9 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
     real-time factor of 1 the extra load can change an outcome, so the bench's figures come from jobs = 1)."""
     scenarios = scenarios or shipped_scenarios()
     bar = progress(total=len(scenarios) * len(factors) * len(variants) * len(algorithms) * seeds, unit='mission')
-    free_domains = queue.Queue()
-    for offset in range(jobs):
-        free_domains.put(60 + (os.getpid() + 7 * offset) % 30)
+    free_domains, claims = queue.Queue(), [claim_domain_id() for _ in range(jobs)]   # held until the bench ends
+    for domain_id, _ in claims:
+        free_domains.put(domain_id)
     limits = {scenario: time_limit_s(load_scenario(scenario)) for scenario in scenarios}
 
     def one(scenario, algorithm, seed, factor, work_dir, variant):
@@ -180,25 +180,29 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
         return with_ratios(run, limits[scenario])
 
     runs = []
-    with tempfile.TemporaryDirectory(prefix='nao_foql_mission_bench_') as work_dir, \
-            concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
-        for scenario in scenarios:
-            expected = EXPECTED_EXIT[load_scenario(scenario).expected]
-            for factor, variant in ((factor, variant) for factor in factors for variant in variants):
-                futures = [pool.submit(one, scenario, algorithm, seed, factor, work_dir, variant)
-                           for algorithm in algorithms for seed in range(seeds)]
-                for future in futures:
-                    run = future.result()
-                    bar.update()
-                    runs.append(run)
-                    if log is not None:
-                        log.write(json.dumps(run) + '\n')
-                        log.flush()
-                    print(f'mission bench: {scenario} {run["algorithm"]} seed {run["seed"]} rtf {factor:g} {variant}: '
-                          f'exit {run["exit_code"]} (expected {expected}), '
-                          f'{run.get("time_to_goal_s") or float("nan"):.1f} s to the goal, clearance '
-                          f'{run.get("min_clearance_m") or float("nan"):.3f} m: {run["last_line"][:100]}',
-                          file=sys.stderr, flush=True)
+    try:
+        with tempfile.TemporaryDirectory(prefix='nao_foql_mission_bench_') as work_dir, \
+                concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
+            for scenario in scenarios:
+                expected = EXPECTED_EXIT[load_scenario(scenario).expected]
+                for factor, variant in ((factor, variant) for factor in factors for variant in variants):
+                    futures = [pool.submit(one, scenario, algorithm, seed, factor, work_dir, variant)
+                               for algorithm in algorithms for seed in range(seeds)]
+                    for future in futures:
+                        run = future.result()
+                        bar.update()
+                        runs.append(run)
+                        if log is not None:
+                            log.write(json.dumps(run) + '\n')
+                            log.flush()
+                        print(f'mission bench: {scenario} {run["algorithm"]} seed {run["seed"]} rtf {factor:g} '
+                              f'{variant}: exit {run["exit_code"]} (expected {expected}), '
+                              f'{run.get("time_to_goal_s") or float("nan"):.1f} s to the goal, clearance '
+                              f'{run.get("min_clearance_m") or float("nan"):.3f} m: {run["last_line"][:100]}',
+                              file=sys.stderr, flush=True)
+    finally:
+        for _, lock_file in claims:
+            lock_file.close()
     return summarise(runs, limits, variants[0])
 
 

@@ -7,13 +7,10 @@ killed when the graph closes (and by the kernel if pytest itself dies), so no
 process outlives its test. Waiting is always
 on a condition (discovery, a message count) with a timeout, never a fixed sleep.
 """
-import fcntl
-import itertools
 import os
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -21,34 +18,8 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from process_guard import die_with_parent
+from ros_domains import claim_domain_id
 from rosgraph_types import message_class  # noqa: F401  (re-exported for tests)
-
-DOMAIN_IDS = range(1, 101)
-_LOCK_DIR = Path(tempfile.gettempdir()) / 'nao_foql_domains'
-
-
-_claims = itertools.count()
-
-
-def claim_domain_id():
-    """Return (domain_id, lock_file) for a domain id no other process on this machine holds.
-
-    Each claim of a process starts one domain further on: the tests of one pytest process claimed the same
-    domain one after another, and a node of the previous test still in the graph's discovery data (the rogue
-    /scan publishers of the fastslam_node tests) showed up in the next one's publisher counts."""
-    _LOCK_DIR.mkdir(exist_ok=True)
-    start = (os.getpid() + next(_claims)) % len(DOMAIN_IDS)
-    for offset in range(len(DOMAIN_IDS)):
-        domain_id = DOMAIN_IDS[(start + offset) % len(DOMAIN_IDS)]
-        lock_file = open(_LOCK_DIR / f'{domain_id}.lock', 'w')
-        try:
-            fcntl.flock(lock_file, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            lock_file.close()
-            continue
-        return domain_id, lock_file
-    raise RuntimeError(f'all ROS domain ids {DOMAIN_IDS.start}-{DOMAIN_IDS.stop - 1} are in use on this machine')
-
 
 def isolated_env(domain_id, log_dir):
     """The environment variables that isolate one graph's traffic and logs."""

@@ -76,13 +76,22 @@ def test_bringup_offers_every_planner_the_node_accepts():
 
 
 def test_mission_bench_jobs_run_missions_at_once_in_domains_of_their_own(monkeypatch):
-    """With --jobs the same missions run, their runs come back in the same order, and no two missions that
-    overlap in time share a ROS domain."""
+    """With --jobs the same missions run, their runs come back in the same order, no two missions that
+    overlap in time share a ROS domain, and each mission's domain is claimed with the tests' lock (a bench
+    beside the tests took unlocked domains, and a test's GoalStatus ended one of its missions)."""
+    import fcntl
     import threading
     import mission_bench
-    active, lock, overlaps = {}, threading.Lock(), []
+    from ros_domains import LOCK_DIR
+    active, lock, overlaps, unlocked = {}, threading.Lock(), [], []
 
     def fake_run(scenario, algorithm, seed, factor, work_dir, domain_id, variant):
+        with open(LOCK_DIR / f'{domain_id}.lock', 'w') as other:   # another process's claim of the domain
+            try:
+                fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                unlocked.append(domain_id)
+            except BlockingIOError:
+                pass
         with lock:
             overlaps.append(domain_id in active.values())
             active[threading.get_ident()] = domain_id
@@ -100,7 +109,7 @@ def test_mission_bench_jobs_run_missions_at_once_in_domains_of_their_own(monkeyp
         figures = mission_bench.bench_mission(seeds=4, algorithms=('foql', 'astar'), scenarios=['paper_two_obstacles'],
                                               factors=(0.0,), log=log, jobs=jobs)
         logs.append((log.getvalue().splitlines(), json.dumps(figures, sort_keys=True)))  # NaN-safe
-    assert logs[0] == logs[1] and not any(overlaps)
+    assert logs[0] == logs[1] and not any(overlaps) and not unlocked
     assert json.loads(logs[0][1])['astar.alert_to_path_ms_p99'] == pytest.approx(2.97)
 
 
