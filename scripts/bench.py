@@ -27,6 +27,7 @@ SECTIONS = {
     'fpi': 'nao_fpi_controller.benchmark:bench_fpi',
     'sim': 'nao_foql_sim.simulation:bench_sim',
     'mission': 'mission_bench:bench_mission',
+    'dynamic': 'mission_bench:bench_dynamic',
     'map': 'nao_foql_planner.local_map_benchmark:bench_local_map',
     'sim_lockstep': 'nao_foql_sim.lockstep_bench:bench_lockstep',
     'bridge': 'bridge_bench:bench_bridge',

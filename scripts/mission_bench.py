@@ -206,6 +206,23 @@ def bench_mission(seeds=10, algorithms=ALGORITHMS, scenarios=None, factors=FACTO
     return summarise(runs, limits, variants[0])
 
 
+def moving_scenarios():
+    """The shipped scenarios with at least one moving obstacle."""
+    return [name for name in shipped_scenarios()
+            if any(obstacle.motion is not None for obstacle in load_scenario(name).obstacles)]
+
+
+def bench_dynamic(seeds=20, frozen_seeds=5, jobs=2, log=None):
+    """Section `dynamic` of scripts/bench.py, issue 12's measure: each room with moving obstacles x `seeds` with
+    the default learner (FOQL) at factor 0, and the same rooms with the bodies frozen where they start
+    (`frozen_seeds`), whose time to goal is the reference; the frozen rooms' keys carry `.frozen.` (the totals are
+    the moving runs'). The README's table was made this way (two mission_bench commands)."""
+    rooms = moving_scenarios()
+    moving = bench_mission(seeds, ('foql',), rooms, (0.0,), log, jobs)
+    frozen = bench_mission(frozen_seeds, ('foql',), rooms, (0.0,), log, jobs, ('frozen',))
+    return {**moving, **{key: value for key, value in frozen.items() if '.frozen.' in key}}
+
+
 def summarise(runs, limits, totals_variant=DEFAULT_VARIANT):
     """The flat figures (module docstring) of runs as bench_mission records them (also read back from a
     --runs file): per scenario x factor x variant in the order met, totals over totals_variant's runs."""

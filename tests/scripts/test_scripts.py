@@ -158,3 +158,25 @@ def test_the_mission_benchs_frozen_variant_stands_every_moving_obstacle_where_it
     assert not any(o.moving for o in frozen.obstacles) and all(o.moving for o in moving.obstacles)
     assert sorted((round(o.x, 6), round(o.y, 6)) for o in frozen.obstacles) == [(1.2, -1.3), (2.4, 1.3)]
     assert (frozen.start, frozen.goal, frozen.landmarks) == (moving.start, moving.goal, moving.landmarks)
+
+
+def test_the_dynamic_section_runs_every_moving_room_and_its_frozen_reference(monkeypatch):
+    import mission_bench
+    calls = []
+
+    def fake_run(scenario, algorithm, seed, factor, work_dir, domain_id, variant):
+        calls.append((scenario, algorithm, factor, variant))
+        return {'exit_code': 0, 'reached_goal': True, 'collisions': 0, 'collisions_hit_standing': 0,
+                'min_clearance_m': 0.3, 'min_clearance_moving_m': 0.4, 'time_to_goal_s': 20.0 + seed,
+                'alert_to_path_ms': [1.0], 'map_update_ms_p99': 1.0, 'last_line': ''}
+
+    monkeypatch.setattr(mission_bench, 'run_mission', fake_run)
+    figures = mission_bench.bench_dynamic(seeds=3, frozen_seeds=1, jobs=1)
+    rooms = {'person_crossing', 'oncoming', 'patrol', 'paper_with_walker'}
+    assert set(mission_bench.moving_scenarios()) == rooms
+    expected = [(room, 'foql', 0.0, variant) for room in rooms for variant in ['smoothed'] * 3 + ['frozen']]
+    assert sorted(calls) == sorted(expected)
+    for room in rooms:
+        assert figures[f'{room}.rtf0.runs'] == 3 and figures[f'{room}.rtf0.frozen.runs'] == 1
+        assert figures[f'{room}.rtf0.frozen.time_to_goal_s'] == 20.0
+    assert figures['runs'] == 12      # the totals are the moving runs'
