@@ -84,29 +84,37 @@ def assert_recording_holds(path, topics):
 
 
 def assert_no_stop_while_avoiding(path):
-    """From the avoidance path's arrival to the goal the true pose never stands still (the paper's tracker
-    stopped at the checkerboard's corners): every footstep (0.5 s of sim time) moves the robot at least 1 cm
-    or turns it at least 0.05 rad, but the first second and the last (it slows onto the goal). At a tight
-    corner it slows to about 0.036 m/s while it turns (1.8 cm in a footstep, seen once); turning toward the
-    path it moved 8 mm in a footstep once (CI); standing moves and turns it 0."""
+    """From the controller's first command on the avoidance path to the goal the true pose never stands still
+    (the paper's tracker stopped at the checkerboard's corners): every footstep (0.5 s of sim time) moves the
+    robot at least 1 cm or turns it at least 0.05 rad, but the first second and the last (it slows onto the
+    goal). At a tight corner it slows to about 0.036 m/s while it turns (1.8 cm in a footstep, seen once);
+    turning toward the path it moved 8 mm in a footstep once (CI); standing moves and turns it 0.
+
+    The first command (its /fpi/error), not the path's stamp (its alert's): the robot stands until the plan
+    arrives, and in a fresh clone's run the first alert reached the planner 1.0 s (wall) late, before DDS had
+    matched the monitor's publisher with the planner: 4 s of standing at real-time factor 0."""
     from rosbags.highlevel import AnyReader
     with AnyReader([path]) as reader:
-        wanted = [c for c in reader.connections if c.topic in ('/foql/path', '/sim/ground_truth')]
-        truth, path_at = [], None
+        wanted = [c for c in reader.connections if c.topic in ('/foql/path', '/sim/ground_truth', '/fpi/error')]
+        truth, path_at, tracking = [], None, []
         for connection, _, raw in reader.messages(connections=wanted):
             message = reader.deserialize(raw, connection.msgtype)
             t = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
             if connection.topic == '/foql/path' and len(message.poses) and path_at is None:
                 path_at = t
+            elif connection.topic == '/fpi/error':
+                tracking.append(t)
             elif connection.topic == '/sim/ground_truth':
                 q = message.pose.pose.orientation
                 yaw = np.arctan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
                 truth.append((t, message.pose.pose.position.x, message.pose.pose.position.y, yaw))
     truth = np.array(truth)
     assert path_at is not None
+    following = min(t for t in tracking if t >= path_at)
+    assert following - path_at < 5.0, f'the plan came {following - path_at:.1f} s after its alert'
     goal = np.array([2.0, 0.0])
     arrived = truth[np.flatnonzero(np.hypot(*(truth[:, 1:3] - goal).T) < 0.15)[0], 0]
-    samples = np.arange(path_at + 1.0, arrived - 1.0, 0.5)
+    samples = np.arange(following + 1.0, arrived - 1.0, 0.5)
     poses = truth[np.searchsorted(truth[:, 0], samples), 1:]
     steps = np.hypot(*np.diff(poses[:, :2], axis=0).T)
     turns = np.abs(np.angle(np.exp(1j * np.diff(poses[:, 2]))))
