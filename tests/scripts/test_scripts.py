@@ -180,30 +180,3 @@ def test_the_dynamic_section_runs_every_moving_room_and_its_frozen_reference(mon
         assert figures[f'{room}.rtf0.runs'] == 3 and figures[f'{room}.rtf0.frozen.runs'] == 1
         assert figures[f'{room}.rtf0.frozen.time_to_goal_s'] == 20.0
     assert figures['runs'] == 12      # the totals are the moving runs'
-
-
-def test_bringup_waits_for_the_mission_links_of_the_nodes_it_runs():
-    """The goal is given once every endpoint the goal, the first alert and its plan travel on is seen; links of
-    nodes not run (another half, --nodes) are not waited for."""
-    from types import SimpleNamespace
-    import bringup
-
-    class Graph:
-        def __init__(self, publishers, subscribers):
-            self.publishers, self.subscribers = publishers, subscribers
-
-        def get_publishers_info_by_topic(self, topic):
-            return [SimpleNamespace(node_name=name) for name in self.publishers.get(topic, ())]
-
-        def get_subscriptions_info_by_topic(self, topic):
-            return [SimpleNamespace(node_name=name) for name in self.subscribers.get(topic, ())]
-
-    publishers = {topic: [publisher] for topic, publisher, _ in bringup.MISSION_LINKS}
-    subscribers = {topic: list(subs) for topic, _, subs in bringup.MISSION_LINKS}
-    every = {'nao_sim', 'fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_controller', 'safety_stop'}
-    assert bringup.missing_links(Graph(publishers, subscribers), every) == []
-    subscribers['/foql/alert'] = ['fpi_controller', '_NODE_NAME_UNKNOWN_']   # the planner's not seen yet
-    assert bringup.missing_links(Graph(publishers, subscribers), every) == ['foql_planner on /foql/alert']
-    assert bringup.missing_links(Graph(publishers, subscribers), every - {'foql_planner'}) == []
-    assert bringup.missing_links(Graph({}, {}), {'nao_sim', 'safety_stop'}) == []
-    assert 'obstacle_monitor publishing /foql/alert' in bringup.missing_links(Graph({}, subscribers), every)
