@@ -87,16 +87,6 @@ WORKSTATION_NODES = ['fastslam', 'obstacle_monitor', 'foql_planner', 'fpi_contro
 LINK_TIMEOUT_S = 1.0    # no message from the other half for this long (wall): it is lost
 LINK_START_GRACE_S = 4.0  # after the other half is discovered, the time it has to be heard before that applies
 FRESH_CHECK_S = 0.5     # the goal is given once the monitor's checks are this fresh (sim or wall clock)
-MISSION_LINKS = (
-    # (topic, publisher, subscribers): what the goal, the first alert and its plan travel on
-    ('/foql/goal', 'foql_planner', ('obstacle_monitor', 'fpi_controller')),
-    ('/foql/alert', 'obstacle_monitor', ('foql_planner', 'fpi_controller')),
-    ('/foql/path', 'foql_planner', ('obstacle_monitor', 'fpi_controller')),
-    ('/foql/goal_status', 'foql_planner', ('obstacle_monitor', 'fpi_controller')),
-    ('/foql/yield', 'obstacle_monitor', ('fpi_controller',)),
-    ('/cmd_vel_nav', 'fpi_controller', ('safety_stop',)),
-)
-LINKS_TIMEOUT_S = 30.0  # the goal is given anyway after this long, with a warning naming the missing links
 WAIT_REPORT_S = 5.0     # while waiting for the other half, say what is missing this often
 END_WHEN_REACHED = (EXIT_REACHED, EXIT_COLLISION)  # these end a run only with --until-goal; other outcomes always
 
@@ -372,7 +362,6 @@ class Bringup:
             if self.args.role == 'robot':
                 exit_code, reason = self.serve_robot_half(node, link, stop_publisher)
             else:
-                self.wait_for_links(node)
                 self.wait_until_walkable(node)
                 monitor.publish_goal(self._goal_publisher(node))
                 exit_code, reason = self.supervise(node, monitor, link)
@@ -432,26 +421,6 @@ class Bringup:
         print(f'bringup: graph up after {time.monotonic() - self.started_wall:.1f} s'
               + (f' (the {self.other_role} half included)' if self.args.role else ''),
               flush=True)
-
-    def wait_for_links(self, node, timeout=LINKS_TIMEOUT_S):
-        """Wait until this node sees every MISSION_LINKS endpoint of the nodes started (both halves): nodes are
-        discovered before their endpoints, and a goal given meanwhile waited for them. The first alert then
-        reached the planner up to 1.2 s (wall) late, the robot standing for its plan; at real-time factor 0
-        that was 4-5 s of sim time, and the one paper run of 20 above 1.5 x the limit."""
-        running = {spec.name for spec in self.specs} | set(self.peers)
-        deadline = time.monotonic() + timeout
-        while True:
-            missing = missing_links(node, running)
-            if not missing:
-                return
-            self.check_alive()
-            if self.stop_requested:
-                raise SystemExit(f'stopped by {self.stop_requested} while starting')
-            if time.monotonic() > deadline:
-                print(f'bringup: warning: after {timeout:.0f} s this node still does not see {"; ".join(missing)}: '
-                      f'giving the goal anyway', file=sys.stderr, flush=True)
-                return
-            rclpy.spin_once(node, timeout_sec=0.05)
 
     def wait_until_walkable(self, node, timeout=60.0):
         """Wait until the obstacle monitor checks scans as they come (a /foql/monitor/checked stamp at most
@@ -587,20 +556,6 @@ class LinkWatch:
                    f'no {self.topic} at all since it was discovered')
         print(f'bringup: lost the other half ({", ".join(self.peers)}): {silence}; {stops}', flush=True)
         return True
-
-
-def missing_links(node, running):
-    """The MISSION_LINKS endpoints of the nodes in `running` that `node` does not see yet, as text."""
-    missing = []
-    for topic, publisher, subscribers in MISSION_LINKS:
-        if publisher not in running:
-            continue
-        if publisher not in {info.node_name for info in node.get_publishers_info_by_topic(topic)}:
-            missing.append(f'{publisher} publishing {topic}')
-        seen = {info.node_name for info in node.get_subscriptions_info_by_topic(topic)}
-        missing += [f'{subscriber} on {topic}' for subscriber in subscribers if subscriber in running
-                    and subscriber not in seen]
-    return missing
 
 
 def main(argv=None):
