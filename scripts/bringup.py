@@ -273,9 +273,11 @@ class Bringup:
                         ROS_LOG_DIR=str(self.run_dir / 'ros_log'), PYTHONUNBUFFERED='1')
         if args.static_peers:
             self.env['ROS_STATIC_PEERS'] = args.static_peers
+        self.env.update(discovery_profile(os.environ))
         self.env.pop('_ROS_WHEELS_BOOTSTRAP_COMPLETE', None)
         os.environ.update({key: self.env[key] for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
-                                                          'ROS_LOG_DIR', 'ROS_STATIC_PEERS') if key in self.env})
+                                                          'ROS_LOG_DIR', 'ROS_STATIC_PEERS', PROFILES_VARIABLE)
+                           if key in self.env})
         robot_half = [ROBOT_NODE[args.robot], 'safety_stop']
         halves = {'robot': (robot_half, WORKSTATION_NODES), 'workstation': (WORKSTATION_NODES, robot_half)}
         selected, self.peers = halves[args.role] if args.role else (args.nodes or robot_half[:1] + GRAPH_NODES, [])
@@ -556,6 +558,18 @@ class LinkWatch:
                    f'no {self.topic} at all since it was discovered')
         print(f'bringup: lost the other half ({", ".join(self.peers)}): {silence}; {stops}', flush=True)
         return True
+
+
+PROFILES_VARIABLE = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+DISCOVERY_PROFILE = Path(__file__).resolve().parent / 'fastdds_discovery.xml'
+
+
+def discovery_profile(environ):
+    """The Fast DDS profile for the graph's nodes (fastdds_discovery.xml: more discovery announcements), unless
+    the user gives one of their own (either variable Fast DDS 2.14 reads)."""
+    if environ.get(PROFILES_VARIABLE) or environ.get('FASTDDS_DEFAULT_PROFILES_FILE'):
+        return {}
+    return {PROFILES_VARIABLE: str(DISCOVERY_PROFILE)}
 
 
 def main(argv=None):

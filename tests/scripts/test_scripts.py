@@ -180,3 +180,24 @@ def test_the_dynamic_section_runs_every_moving_room_and_its_frozen_reference(mon
         assert figures[f'{room}.rtf0.runs'] == 3 and figures[f'{room}.rtf0.frozen.runs'] == 1
         assert figures[f'{room}.rtf0.frozen.time_to_goal_s'] == 20.0
     assert figures['runs'] == 12      # the totals are the moving runs'
+
+
+def test_bringup_gives_its_nodes_the_discovery_profile_unless_the_user_has_one(tmp_path):
+    """The profile parses (Fast DDS reports a profile it cannot read on stderr and goes on without it), and a
+    user's own profile, in either variable, is left alone."""
+    import os
+    import subprocess
+    import sys
+    import bringup
+    assert bringup.discovery_profile({}) == {'FASTRTPS_DEFAULT_PROFILES_FILE': str(bringup.DISCOVERY_PROFILE)}
+    assert bringup.discovery_profile({'FASTRTPS_DEFAULT_PROFILES_FILE': '/mine.xml'}) == {}
+    assert bringup.discovery_profile({'FASTDDS_DEFAULT_PROFILES_FILE': '/mine.xml'}) == {}
+    from ros_domains import claim_domain_id
+    domain_id, lock = claim_domain_id()
+    with lock:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+                   ROS_LOG_DIR=str(tmp_path), **bringup.discovery_profile({}))
+        node = subprocess.run([sys.executable, '-c', 'import rclpy; rclpy.init(); rclpy.create_node("probe"); '
+                               'rclpy.shutdown(); print("created")'], env=env, capture_output=True, text=True,
+                              timeout=60)
+    assert node.stdout.strip() == 'created' and 'XMLPARSER' not in node.stderr, node.stderr
