@@ -1,5 +1,6 @@
 """ROS domain ids claimed with a lock file, so that graphs started on one machine at once (the tests, the
-mission bench's parallel missions, the live-view and network benches) never share a domain.
+mission bench's parallel missions, the live-view bench) never share a domain. The network bench runs its
+hosts in network namespaces of their own, on a fixed domain.
 
 A mission bench run beside the tests took domains 60-89 without the tests' locks: one of its paper missions
 ended "goal unreachable: test", a GoalStatus published by a monitor test in the same domain.

@@ -298,11 +298,10 @@ class ObstacleMonitor:
         blocking = self._path_violations(robot_xy, path_reach, moving) if self.state == FOLLOWING else 0
         d_ro = float((distances[ahead] if ahead.any() else distances).min(initial=math.inf))
         if unanswered is not None:
-            self.map.mark_reported(pose[:2], config.perception_radius)
-            self._alert_time = self._last_alert_t = t
-            return Alert(d_ro=d_ro, beams_in_range=close, obstacle_points=points_map,
-                         reason=f'no plan {unanswered:.1f} s after the alert (plan_timeout_s = '
-                                f'{config.plan_timeout_s:g} s): raised again with the map as it is now')
+            return self._raise(pose, t, Alert(d_ro=d_ro, beams_in_range=close, obstacle_points=points_map,
+                                              reason=f'no plan {unanswered:.1f} s after the alert (plan_timeout_s = '
+                                                     f'{config.plan_timeout_s:g} s): raised again with the map as '
+                                                     f'it is now'))
         if max(close, blocking) < config.min_beams:
             return None
         if (self.state == FOLLOWING and self._last_alert_t is not None
@@ -319,9 +318,14 @@ class ObstacleMonitor:
                             f'{config.safe_distance:g} m)')
         reason = (ahead_reason if close >= config.min_beams else
                   f'{blocking} obstacle points within {config.path_clearance:g} m of the rest of the path')
-        self.map.mark_reported(pose[:2], config.perception_radius)
+        return self._raise(pose, t, Alert(d_ro=d_ro, beams_in_range=max(close, blocking), obstacle_points=points_map,
+                                          reason=reason))
+
+    def _raise(self, pose, t, alert):
+        """Raise alert at t: its points become known obstacles, and the monitor awaits its plan."""
+        self.map.mark_reported(pose[:2], self.config.perception_radius)
         self.state, self._path, self._alert_time, self._last_alert_t = AWAITING_PLAN, np.empty((0, 2)), t, t
-        return Alert(d_ro=d_ro, beams_in_range=max(close, blocking), obstacle_points=points_map, reason=reason)
+        return alert
 
 
 def _rows_in(points, subset):
