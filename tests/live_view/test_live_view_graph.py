@@ -94,6 +94,10 @@ def raw_messages(graph, topic, msg_type, qos):
 def test_every_graph_topic_is_a_channel_and_scan_and_path_arrive_as_the_nodes_published_them(live):
     client, graph = live.first_client, live.graph
     channels = client.wait_for_channels(GRAPH_TOPICS, timeout=90.0)
+    # The probe's own discovery may lag the live view's (a fresh clone's run: /slam/landmark_markers advertised
+    # to the client, not yet known to the probe): wait until it knows every channel's topic too.
+    graph.spin_until(lambda: set(channels) <= {topic for topic, _ in graph.node.get_topic_names_and_types()}, 30.0,
+                     'the probe discovering every advertised topic')
     types = dict((topic, kinds[0]) for topic, kinds in graph.node.get_topic_names_and_types())
     for topic, channel in channels.items():
         assert channel['encoding'] == 'cdr' and channel['schemaEncoding'] == 'ros2msg', channel
