@@ -67,7 +67,7 @@ def test_defaults_are_a_bounded_grid():
     assert local_map.shape == (400, 400)
     assert local_map.resolution_m == 0.025
     assert local_map.origin_xy == (-5.0, -5.0)
-    assert local_map.memory_bytes == 400 * 400 * (4 + 8 + 8 + 1 + 8 + 4 + 4)
+    assert local_map.memory_bytes == 400 * 400 * (4 + 8 + 8 + 1 + 8 + 4 + 4 + 1)
 
 
 @pytest.mark.parametrize('changes, message', [
@@ -595,6 +595,18 @@ def test_a_pole_walking_across_seen_free_space_is_moved_in_and_the_room_is_not()
     assert len(local_map.occupied_points((1.5, 0.8), 0.1)) >= 3
 
 
+def test_a_body_seen_on_the_first_scan_is_moving_once_it_has_walked_apart_from_where_it_was_seen():
+    """Its first cells came out of space never observed, so they are the room's (as a static surface's are)
+    until cleared: its returns next to them are not moved in, those moving_apart_m (0.15 m) beyond are."""
+    local_map = LocalMap()
+    counts = []
+    for step in range(11):                               # a walker at 0.3 m/s from the map's first scan
+        scan(local_map, pole_ranges((0.0, 0.0), (1.0, -0.6 + 0.03 * step), 0.1, behind=3.0))
+        counts.append(len(local_map.moved_in_points((0.0, 0.0), 3.0, 30, 0.15)))
+    assert counts[:5] == [0] * 5                         # 0.12 m from where it was first seen
+    assert counts[10] >= 5                               # 0.3 m: what makes the monitor yield
+
+
 @pytest.mark.parametrize('scans_after, moved', [(29, True), (30, False)])
 def test_something_that_stops_leaves_the_moved_in_set_after_the_scans_asked_for(scans_after, moved):
     local_map = LocalMap()
@@ -609,15 +621,20 @@ def test_something_that_stops_leaves_the_moved_in_set_after_the_scans_asked_for(
         local_map.moved_in_points((1.0, 0.0), 0.2, 0)
 
 
-@pytest.mark.parametrize('line_y, step', [(0.45, 0.016), (-0.7, 0.005), (0.3, 0.02)])
-def test_walking_past_the_paper_objects_sees_fewer_moving_returns_than_make_the_robot_yield(line_y, step):
+@pytest.mark.parametrize('standing_scans', [0, 40])
+@pytest.mark.parametrize('line_y, step', [(0.0, 0.016), (0.02, 0.02), (0.45, 0.016), (-0.7, 0.005), (0.3, 0.02)])
+def test_walking_past_the_paper_objects_sees_fewer_moving_returns_than_make_the_robot_yield(line_y, step,
+                                                                                            standing_scans):
     """The static room is no moving obstacle: at no scan do yield_min_points (5) returns count as moved in,
-    the robot having stood for 4 s first as in a mission. Without apart_m the back of the box, whose cells
-    grazing beams had lowered, gave 4-25 at once; with it, at most 4 over 15 walks."""
+    from the map's first scan (a mission's robot starts walking 0.2-0.5 s after it) or after standing 4 s.
+    Without apart_m the back of the box, whose cells grazing beams had lowered, gave 4-25 at once; with
+    apart_m measured only against cells 30 scans old, the cylinder's edges (cells next to it that grazing
+    beams had lowered, then a noisy return hit) gave 5-19 within the first 30 scans: the false yields of 4
+    paper missions in 20, 0.15-0.5 s after the goal."""
     from nao_foql_planner.obstacle_monitor import MonitorConfig
     config = MonitorConfig()
     worst = 0
-    xs = np.concatenate([np.full(40, -0.5), np.arange(-0.5, 2.5, step)])
+    xs = np.concatenate([np.full(standing_scans, 0.0), np.arange(0.0, 2.5, step)])
     for local_map, _ in paper_walk(line_y, xs, noise=0.01):
         worst = max(worst, len(local_map.moved_in_points((1.0, 0.0), 3.0, config.moved_in_scans,
                                                          config.moving_apart_m)))

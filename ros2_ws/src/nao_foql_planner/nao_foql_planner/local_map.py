@@ -202,7 +202,7 @@ def _wrap(index, cells):
 def _integrate_scan(ranges, angle_min, angle_increment, range_min, range_max, laser_x, laser_y, laser_yaw,
                     origin_col, origin_row, resolution, mark_max_range, clear_max_range, guard_cells,
                     hit_log_odds, miss_log_odds, min_log_odds, max_log_odds, occupied_log_odds, free_log_odds,
-                    scan_stamp, scan_index, log_odds, hit_x, hit_y, reported, stamp, arrived, since):
+                    scan_stamp, scan_index, log_odds, hit_x, hit_y, reported, stamp, arrived, since, unseen):
     """Mark the returns, then lower the cells the scan shows free (angle_increment > 0; rules in the module doc).
 
     Cells are addressed by their global indices (floor(x / resolution), floor(y / resolution)); the
@@ -210,7 +210,8 @@ def _integrate_scan(ranges, angle_min, angle_increment, range_min, range_max, la
     global % cells. stamp holds scan_stamp + 2 for the cells this scan hit, + 1 for those it lowered,
     + 0 for those it guards, anything smaller for the rest. arrived holds scan_index for the cells whose
     return lands where the map had seen free space (something moved in), since for the cells a return makes
-    occupied from not occupied (l <= 0).
+    occupied from not occupied (l <= 0), unseen for whether such a cell had never been observed (l == 0: the
+    log-odds steps never sum to 0 again).
     """
     cells = log_odds.shape[0]
     beams = ranges.shape[0]
@@ -230,6 +231,7 @@ def _integrate_scan(ranges, angle_min, angle_increment, range_min, range_max, la
         if stamp[stored_row, stored_col] != hit:
             if log_odds[stored_row, stored_col] <= 0.0:
                 since[stored_row, stored_col] = scan_index
+                unseen[stored_row, stored_col] = log_odds[stored_row, stored_col] == 0.0
             if log_odds[stored_row, stored_col] <= free_log_odds:
                 # Seen free, and so was the space 1.5 cells behind the return: something moved in front of
                 # free space. A static surface hides its inside, which was never seen (unknown).
@@ -332,6 +334,7 @@ class LocalMap:
         self._stamp = np.zeros((cells, cells), dtype=np.int64)
         self._arrived = np.full((cells, cells), NEVER, dtype=np.int32)
         self._since = np.zeros((cells, cells), dtype=np.int32)
+        self._unseen = np.zeros((cells, cells), dtype=np.bool_)
         self._scans = 0
         self._origin_col = self._origin_row = -(cells // 2)  # centred on the map frame's origin (the start)
         self._trees = {}
@@ -354,7 +357,7 @@ class LocalMap:
     def memory_bytes(self) -> int:
         """Bytes held by the grid's arrays: fixed by the configuration."""
         return sum(array.nbytes for array in (self._log_odds, self._hit_x, self._hit_y, self._reported, self._stamp,
-                                              self._arrived, self._since))
+                                              self._arrived, self._since, self._unseen))
 
     def reset(self):
         """Forget everything (the window stays where it is)."""
@@ -391,7 +394,7 @@ class LocalMap:
                         config.hit_log_odds, config.miss_log_odds, config.min_log_odds, config.max_log_odds,
                         config.occupied_log_odds, config.free_log_odds, 3 * self._scans, self._scans,
                         self._log_odds, self._hit_x, self._hit_y, self._reported, self._stamp, self._arrived,
-                        self._since)
+                        self._since, self._unseen)
         self._trees.clear()
 
     def _follow(self, x, y):
@@ -428,13 +431,18 @@ class LocalMap:
     def moved_in_points(self, centre_xy, radius_m, within_scans, apart_m=0.0) -> np.ndarray:
         """(N, 2) returns of the occupied cells within radius_m of centre_xy that something moved into during the
         last within_scans scans: their return landed where the map had seen free space (l <= free_log_odds),
-        and no return within apart_m (<=) of it belongs to a cell occupied for longer than that (within_scans:
-        what has stood that long is part of the room, and a walker covers a cell for less).
+        and no return within apart_m (<=) of it belongs to the room: a cell occupied for longer than that
+        (within_scans: what has stood that long is part of the room, and a walker covers a cell for less) or
+        one whose return made it occupied out of space never observed.
 
         A static surface is first seen in unknown cells, so this marks what moves (a person's front as it walks
         on); something that stays put leaves this set within_scans scans after it stopped. A surface newly seen
-        from another side (the back of a box as the robot walks past it; cells that grazing beams had lowered)
-        lies next to the cells of the object seen before: apart_m leaves those out."""
+        from another side (the back of a box as the robot walks past it; cells next to an edge that grazing
+        beams had lowered, then a noisy return hit) lies next to the cells of the object seen before: apart_m
+        leaves those out, from the map's first scans on (the room's cells first seen in unknown space count at
+        once; waiting within_scans for them, the monitor yielded to the paper room's cylinder in 4 missions of
+        20). A body first seen where nothing had been seen (on the map's first scan, or coming out of a shadow)
+        counts as moving once it has walked apart_m from the cells it was first seen in."""
         if isinstance(within_scans, bool) or not isinstance(within_scans, int) or within_scans < 1:
             raise ValueError(f'within_scans must be an integer >= 1, got {within_scans!r}')
         if not (math.isfinite(apart_m) and apart_m >= 0.0):
@@ -446,7 +454,7 @@ class LocalMap:
         index = (np.floor(points[:, 1] / resolution).astype(np.int64) % cells,
                  np.floor(points[:, 0] / resolution).astype(np.int64) % cells)
         horizon = self._scans - within_scans
-        old = self._since[index] <= horizon
+        old = (self._since[index] <= horizon) | self._unseen[index]
         cx, cy = (float(value) for value in centre_xy)
         moved = (self._arrived[index] > horizon) & (np.hypot(points[:, 0] - cx, points[:, 1] - cy) <= radius_m)
         if apart_m > 0.0 and moved.any() and old.any():
