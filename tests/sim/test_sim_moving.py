@@ -9,7 +9,7 @@ from nao_foql_sim.collisions import (HIT_STANDING, ROBOT_MOVING, STANDING_SPEED_
                                      collision_kind)
 from nao_foql_sim.laser import LaserSpec
 from nao_foql_sim.simulation import SimConfig, Simulation
-from sim_scenarios import cylinder, make_scenario, moving_box, walker
+from sim_scenarios import box, cylinder, make_scenario, moving_box, pole, walker
 
 NOISELESS = SimConfig(motion_noise_q=0.0, laser=LaserSpec(range_noise_std=0.0))
 SIM_START = SimConfig(motion_noise_q=0.0, laser=LaserSpec(range_noise_std=0.0), obstacle_clock='sim_start')
@@ -171,3 +171,42 @@ def test_no_robot_node_reads_the_true_obstacle_poses():
     readers = [path for path in src.rglob('*.py')
                if '/sim/obstacles' in path.read_text() and 'nao_foql_sim' not in path.parts]
     assert readers == []
+
+
+def test_a_laser_inside_a_body_reads_too_close_on_every_beam_and_is_clear_again_once_out():
+    """Bullet skips a shape that holds a ray's start, so a body passing through the standing robot's head
+    read +inf (free) on every beam; a real laser covered by a body reads too close (REP 117: -inf)."""
+    person = walker([(0.0, -1.5), (0.0, 1.5)], speed=0.5, mode='pingpong', start_delay=0.0)
+    scenario = make_scenario([person], goal=(2.0, 0.0))
+    with Simulation(scenario, SIM_START) as simulation:
+        covered = []
+        for _ in range(300):   # 6 s: the walker crosses the standing robot at t = 3 s
+            scan = simulation.step()
+            if scan is None:
+                continue
+            origin = simulation.scan_origin()
+            inside = scenario.clearance(np.array(origin[:2]), t=simulation.obstacle_time)[0] < 0.0
+            covered.append(inside)
+            if inside:
+                assert np.all(scan == -np.inf)
+            else:
+                assert not np.all(scan == -np.inf)   # just outside: the beams toward it are too close
+    assert 3 <= sum(covered) < len(covered) - 10
+
+
+def test_a_laser_above_a_low_body_it_stands_in_still_sees_over_it():
+    low = make_scenario([box(0.0, 0.0, size=(0.6, 0.6, 0.2))], goal=(2.0, 0.0))
+    with Simulation(low, NOISELESS) as simulation:
+        assert np.all(simulation.scan() == np.inf)
+
+
+@pytest.mark.parametrize('point, inside', [
+    ((1.0 + 0.29 * math.cos(0.5), 0.29 * math.sin(0.5), 0.5), True),    # in the yawed box, along its long side
+    ((1.0 - 0.29 * math.sin(0.5), 0.29 * math.cos(0.5), 0.5), False),   # as far out along its short side
+    ((1.0, 0.0, 0.99), True), ((1.0, 0.0, 1.0), False),                 # its top
+    ((-1.0, 1.0 + 0.039, 0.5), True), ((-1.0, 1.0 + 0.041, 0.5), False),  # the pole's surface
+    ((2.0, 0.0, 0.5), False),
+])
+def test_what_a_point_is_inside(point, inside):
+    scenario = make_scenario([box(1.0, 0.0, size=(0.6, 0.2, 1.0), yaw=0.5)], landmarks=[pole(-1.0, 1.0)])
+    assert scenario.encloses(point) is inside

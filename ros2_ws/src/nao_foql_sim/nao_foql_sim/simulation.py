@@ -212,8 +212,13 @@ class Simulation:
         return (truth.x + c * ox - s * oy, truth.y + s * ox + c * oy, oz)
 
     def scan(self) -> np.ndarray:
-        """Ranges of one scan from the true laser pose now (beam order of config.laser)."""
-        return self.laser.scan(self.scan_origin(), self.walker.ground_truth().yaw)
+        """Ranges of one scan from the true laser pose now (beam order of config.laser). A laser inside a body
+        (one walked through the robot, which is never pushed) reads too close on every beam, as a covered
+        laser does: Bullet skips the shape that holds a ray's start, so its rays would read free."""
+        origin = self.scan_origin()
+        if self.scenario.encloses(origin, t=self.obstacle_time):
+            return np.full(self.config.laser.beam_count, -np.inf)
+        return self.laser.scan(origin, self.walker.ground_truth().yaw)
 
     def odometry(self) -> PlanarState:
         """What the robot believes: pose in `odom` (origin = start pose), commanded body velocity."""
