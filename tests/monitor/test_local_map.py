@@ -607,6 +607,15 @@ def test_a_body_seen_on_the_first_scan_is_moving_once_it_has_walked_apart_from_w
     assert counts[10] >= 5                               # 0.3 m: what makes the monitor yield
 
 
+def test_only_the_cells_the_latest_scan_hit_are_hit_by_it():
+    local_map = LocalMap()
+    scan(local_map, pole_ranges((0.0, 0.0), (1.0, 0.0), 0.1))
+    points = local_map.occupied_points()
+    assert len(points) >= 3 and local_map.hit_by_latest_scan(points).all()
+    scan(local_map, np.full(BEAMS, np.nan))              # sees nothing: the pole's cells stay, not hit now
+    assert len(local_map.occupied_points()) == len(points) and not local_map.hit_by_latest_scan(points).any()
+
+
 @pytest.mark.parametrize('scans_after, moved', [(29, True), (30, False)])
 def test_something_that_stops_leaves_the_moved_in_set_after_the_scans_asked_for(scans_after, moved):
     local_map = LocalMap()

@@ -43,6 +43,9 @@ class ExactMap:
     def moved_in_points(self, centre_xy, radius_m, within_scans, apart_m):
         return self.points[self._within(centre_xy, radius_m) & self.moving]
 
+    def hit_by_latest_scan(self, points_xy):
+        return np.ones(len(points_xy), dtype=bool)   # what it holds is what is seen now
+
     def _within(self, centre, radius):
         return np.hypot(*(self.points - np.asarray(centre)).T) <= radius
 
@@ -399,3 +402,93 @@ def test_a_body_coming_closer_within_approach_corridor_makes_the_robot_yield(bef
     assert body_at(before, 1.0, robot) is None
     body_at(now, 1.0 + CONFIG.approach_window_s / 2, robot)    # too recent to compare with
     assert (body_at(now, 1.0 + CONFIG.approach_window_s, robot) is not None) == yields
+
+
+# --- walking out of a moving body's way instead of standing in it ------------------------------------------
+
+def walk_body(robot, start, velocity, scans=6, first=0):
+    """The ExactMap holds a body's 5 moving returns, moving from start at velocity, one scan each 0.1 s from
+    t = 1.0 (scans first .. first + scans - 1); the monitor decides on each, the robot standing at the origin,
+    its goal (3, 0). Returns each scan's (yielding, walking_out)."""
+    decisions = []
+    for scan in range(first, first + scans):
+        t = 1.0 + 0.1 * scan
+        at = np.asarray(start, dtype=float) + np.asarray(velocity, dtype=float) * (t - 1.0)
+        robot.map.points = np.repeat(at[None, :], 5, axis=0)
+        robot.map.moving = np.ones(5, bool)
+        robot.map.reported = np.zeros(5, bool)
+        robot.decide(t=t)
+        decisions.append((robot.monitor.yielding, robot.monitor.walking_out))
+    return decisions
+
+
+def lane_robot(**changes):
+    return Robot(local_map=ExactMap(), config=MonitorConfig(**changes)) if changes else moving([])
+
+
+LANE = ((0.02, -0.44), (0.0, 0.15))   # 0.02 m ahead of the robot, 0.44 m beside the way, crossing it
+
+
+def walking_clearance(start, velocity, last_seen_after_s, speed=CONFIG.walk_on_speed_m_s):
+    """The body's nearest approach to a robot walking from the origin along +x (speed 0: standing), at the
+    prediction's times, the body last seen last_seen_after_s after it was at start."""
+    times = np.arange(0.0, CONFIG.prediction_horizon_s + 0.125, 0.25)
+    body = np.asarray(start) + np.asarray(velocity) * (times[:, None] + last_seen_after_s)
+    return float(np.hypot(body[:, 0] - speed * times, body[:, 1]).min())
+
+
+def test_in_a_body_s_lane_the_robot_stands_until_its_velocity_is_known_then_walks_out_of_its_way():
+    robot = lane_robot()
+    # standing, it would pass 0.02 m from the robot's centre, walking on 0.23 m
+    assert walking_clearance(*LANE, 0.3, speed=0.0) < CONFIG.stand_hit_m
+    decisions = walk_body(robot, *LANE)
+    # its velocity is known once seen for min_span_s (0.3 s, the 4th scan)
+    assert [yielding is not None for yielding, _ in decisions] == [True] * 3 + [False] * 3
+    assert [out is not None for _, out in decisions] == [False] * 3 + [True] * 3
+    assert all(not out.yielding and 'walking out' in out.reason and out.points_in_way == 5
+               for _, out in decisions[3:])
+
+
+def test_a_body_walking_down_the_way_toward_the_robot_is_stood_for():
+    robot = lane_robot()
+    decisions = walk_body(robot, (1.0, 0.0), (-0.3, 0.0))     # walking on would meet it sooner
+    assert all(yielding is not None and out is None for yielding, out in decisions)
+
+
+def test_a_body_crossing_ahead_of_a_robot_outside_its_lane_is_stood_for():
+    robot = lane_robot()
+    decisions = walk_body(robot, (0.6, -0.44), (0.0, 0.15))   # standing keeps 0.6 m, walking on meets it
+    assert all(yielding is not None and out is None for yielding, out in decisions)
+
+
+def test_a_body_too_slow_to_predict_is_stood_for():
+    robot = lane_robot()
+    decisions = walk_body(robot, LANE[0], (0.0, CONFIG.min_body_speed_m_s * 0.9), scans=8)
+    assert all(yielding is not None and out is None for yielding, out in decisions)
+
+
+@pytest.mark.parametrize('margin, walks_out', [(-1e-9, False), (1e-9, True)])
+def test_standing_is_unsafe_within_stand_hit_m(margin, walks_out):
+    robot = lane_robot(stand_hit_m=walking_clearance(*LANE, 0.3, speed=0.0) + margin)
+    decisions = walk_body(robot, *LANE, scans=4)
+    assert (decisions[-1][1] is not None) == walks_out
+
+
+@pytest.mark.parametrize('margin, walks_out', [(-1e-9, True), (1e-9, False)])
+def test_walking_on_must_keep_walk_out_gain_m_more_than_standing(margin, walks_out):
+    gain = walking_clearance(*LANE, 0.3) - walking_clearance(*LANE, 0.3, speed=0.0)
+    robot = lane_robot(walk_out_gain_m=gain + margin)
+    decisions = walk_body(robot, *LANE, scans=4)
+    assert (decisions[-1][1] is not None) == walks_out
+
+
+def test_once_walking_out_the_robot_walks_on_while_that_keeps_no_less_than_standing():
+    robot = lane_robot()
+    walk_body(robot, *LANE, scans=4)
+    assert robot.monitor.walking_out is not None
+    gain = walking_clearance(*LANE, 0.4) - walking_clearance(*LANE, 0.4, speed=0.0)
+    robot.monitor.config = MonitorConfig(walk_out_gain_m=gain + 0.05)   # out of reach for a new decision
+    assert walk_body(robot, *LANE, scans=1, first=4)[-1][1] is not None
+    robot = lane_robot(walk_out_gain_m=gain + 0.05)                      # as a new decision
+    walk_body(robot, *LANE, scans=3)
+    assert walk_body(robot, *LANE, scans=2, first=3)[-1][1] is None

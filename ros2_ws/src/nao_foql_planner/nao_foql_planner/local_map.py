@@ -425,6 +425,12 @@ class LocalMap:
         cells = self.config.cells
         return np.arange(max(global_low, origin), min(global_high, origin + cells)) % cells
 
+    def _cell_index(self, points):
+        """Storage (row, column) index arrays of the cells holding points (N, 2) in the window."""
+        resolution, cells = self.config.resolution_m, self.config.cells
+        return (np.floor(points[:, 1] / resolution).astype(np.int64) % cells,
+                np.floor(points[:, 0] / resolution).astype(np.int64) % cells)
+
     def _occupied(self):
         return self._log_odds >= self.config.occupied_log_odds
 
@@ -450,9 +456,7 @@ class LocalMap:
         points = self.occupied_points(centre_xy, radius_m + apart_m)
         if not len(points):
             return points
-        resolution, cells = self.config.resolution_m, self.config.cells
-        index = (np.floor(points[:, 1] / resolution).astype(np.int64) % cells,
-                 np.floor(points[:, 0] / resolution).astype(np.int64) % cells)
+        index = self._cell_index(points)
         horizon = self._scans - within_scans
         old = (self._since[index] <= horizon) | self._unseen[index]
         cx, cy = (float(value) for value in centre_xy)
@@ -461,6 +465,12 @@ class LocalMap:
             near_old = cKDTree(points[old]).query(points[moved], distance_upper_bound=apart_m)[0] <= apart_m
             moved[np.flatnonzero(moved)[near_old]] = False
         return points[moved]
+
+    def hit_by_latest_scan(self, points_xy) -> np.ndarray:
+        """For each of points_xy (the map's own returns): did the latest scan hit its cell (the surface seen
+        now, not a cell left in the shadow of what moved on)?"""
+        points = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+        return self._stamp[self._cell_index(points)] == 3 * self._scans + 2   # scan_stamp + 2: hit (_integrate_scan)
 
     def occupied_points(self, centre_xy=None, radius_m=None) -> np.ndarray:
         """(N, 2) map-frame positions of the latest return of every occupied cell (within radius_m of centre_xy)."""

@@ -52,6 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nao_foql_planner.moving_bodies import BodyTracker, predicted_clearance
 from nao_foql_planner.smoothing import polyline_distances, rest_of_path
 
 WALKING, AWAITING_PLAN, FOLLOWING, HOLDING = 'walking', 'awaiting_plan', 'following', 'holding'
@@ -79,6 +80,12 @@ class MonitorConfig:
     approach_margin_m: float = 0.03  # (a walker at 0.3 m/s: 0.09 m in the window; return noise about 0.01 m)
     yield_min_points: int = 5        # ... and at least this many (a static room's far sides gave up to 4)
     yield_release_s: float = 0.5     # the robot walks on once the way has been clear of them this long [s]
+    prediction_horizon_s: float = 6.0  # tracked bodies are predicted this far ahead at constant velocity [s]
+    min_body_speed_m_s: float = 0.1  # slower bodies are not predicted (nor let the robot walk out of a yield)
+    walk_on_speed_m_s: float = 0.12  # walking on, as predicted (the controller walks at up to 0.16 m/s) [m/s]
+    stand_hit_m: float = 0.3         # standing is unsafe when a body's returns are predicted this near the
+                                     # robot's centre (its footprint, 0.15 m, and 0.15 m to spare) [m]
+    walk_out_gain_m: float = 0.15    # ... and walking on is chosen when it keeps this much more than standing [m]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
     laser_y: float = 0.0
     laser_yaw: float = 0.0
@@ -87,7 +94,8 @@ class MonitorConfig:
         for name in ('trigger_distance', 'safe_distance', 'perception_radius', 'same_obstacle_radius',
                      'path_clearance', 'path_end_tolerance', 'plan_timeout_s', 'min_replan_interval_s',
                      'yield_distance_m', 'yield_corridor_m', 'yield_release_s', 'moving_apart_m',
-                     'approach_corridor_m', 'approach_window_s', 'approach_margin_m'):
+                     'approach_corridor_m', 'approach_window_s', 'approach_margin_m', 'prediction_horizon_s',
+                     'min_body_speed_m_s', 'walk_on_speed_m_s', 'stand_hit_m', 'walk_out_gain_m'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
                                                                                      and value > 0.0):
@@ -124,6 +132,7 @@ class Yield:
     points_in_way: int        # moving returns in the way ahead
     closest_m: float          # the nearest of them to the robot [m]
     reason: str
+    yielding: bool = True     # False: the robot walks on (out of a moving body's way, ObstacleMonitor.walking_out)
 
 
 def route_ahead(route, robot_xy, length):
@@ -136,6 +145,16 @@ def route_ahead(route, robot_xy, length):
         return rest
     cut = rest[keep] + (rest[keep + 1] - rest[keep]) * ((length - (ends[keep] - steps[keep])) / steps[keep])
     return np.vstack([rest[:keep + 1], cut])
+
+
+def positions_along(polyline, distances):
+    """Points at the given distances along a polyline from its start (its end beyond its length)."""
+    ends = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(polyline, axis=0).T))])
+    return np.column_stack([np.interp(distances, ends, polyline[:, 0]), np.interp(distances, ends, polyline[:, 1])])
+
+
+PREDICTION_STEP_S = 0.25
+"""The time step of the predictions [s]: a body at 0.35 m/s moves 0.09 m in it."""
 
 
 @dataclass
@@ -160,13 +179,15 @@ class ObstacleMonitor:
         self.yielding = None        # Yield while moving returns are in the way ahead, else None
         self._in_way = None         # (t, Yield) of the last scan that found them in the way
         self._gaps = collections.deque()  # (t, gap): how near moving returns came to the way ahead, recently
+        self.bodies = BodyTracker()       # the moving returns as bodies, with velocities
+        self.walking_out = None     # why the robot walks on although moving returns are in its way, else None
 
     def new_goal(self):
         """A new goal is in force: forget the plan, the alert awaited and which obstacles were known."""
         self.state = WALKING
         self._path = np.empty((0, 2))
         self._alert_time = self._last_alert_t = None
-        self._in_way = None
+        self._in_way = self.walking_out = None
         self._gaps.clear()
         self.map.clear_reported()
 
@@ -251,6 +272,32 @@ class ObstacleMonitor:
                                      f'{config.yield_distance_m:g} m of the route (nearest {closest:.2f} m): '
                                      f'standing until they have passed')
 
+    def _walk_out(self, robot_xy, goal_xy, in_way, t, was_walking_out):
+        """A Yield that lets the robot walk on (yielding False; why, in its reason) when standing for in_way
+        would leave it in a moving body's way: with every body seen now tracked with a velocity and one of them
+        moving (min_body_speed_m_s), and the bodies carried along at constant velocity over
+        prediction_horizon_s, standing lets one come within stand_hit_m of the robot's centre and walking on
+        along the route keeps walk_out_gain_m more than standing (once walking out: no less). Else None: stand.
+        Standing in a patrol's lane, the robot was swept by its box and its cylinder 7 times in one run,
+        advancing a little between passes."""
+        config = self.config
+        bodies = [body for body in self.bodies.bodies if body.last_seen == t]
+        if (goal_xy is None or not bodies or any(body.velocity is None for body in bodies)
+                or all(math.hypot(*body.velocity) < config.min_body_speed_m_s for body in bodies)):
+            return None
+        times = np.arange(0.0, config.prediction_horizon_s + PREDICTION_STEP_S / 2, PREDICTION_STEP_S)
+        standing = predicted_clearance(bodies, np.repeat(robot_xy[None, :], len(times), axis=0), times, t)
+        if standing >= config.stand_hit_m:
+            return None
+        ahead = route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.walk_on_speed_m_s * times[-1])
+        walking = predicted_clearance(bodies, positions_along(ahead, config.walk_on_speed_m_s * times), times, t)
+        gain = 0.0 if was_walking_out else config.walk_out_gain_m
+        if walking < standing + gain:
+            return None
+        return Yield(in_way.points_in_way, in_way.closest_m,
+                     f'walking out of a moving body\'s way: standing, it is predicted {standing:.2f} m from the '
+                     f'robot (stand_hit_m = {config.stand_hit_m:g} m), walking on {walking:.2f} m', yielding=False)
+
     def update(self, pose, goal_xy, t):
         """An Alert if the map (already updated with the scan taken at t) must trigger at pose (x, y, yaw).
 
@@ -262,6 +309,7 @@ class ObstacleMonitor:
         config = self.config
         self.deferred = None
         self.yielding = None
+        was_walking_out, self.walking_out = self.walking_out is not None, None
         if not np.all(np.isfinite(pose)):
             raise ValueError(f'pose must be finite, got {pose!r}')
         if self.state == HOLDING:
@@ -276,7 +324,11 @@ class ObstacleMonitor:
         # one query serves the yield, the trigger and the path check
         reach = max(config.perception_radius, config.yield_distance_m + config.approach_corridor_m, path_reach)
         moving = self.map.moved_in_points(robot_xy, reach, config.moved_in_scans, config.moving_apart_m)
+        self.bodies.update(moving[self.map.hit_by_latest_scan(moving)], t)
         in_way = self._yield(robot_xy, goal_xy, moving, t)
+        self.walking_out = None if in_way is None else self._walk_out(robot_xy, goal_xy, in_way, t, was_walking_out)
+        if self.walking_out is not None:
+            in_way = self._in_way = None    # out of the way now, not after yield_release_s
         if in_way is not None:
             self._in_way = (t, in_way)
         if self._in_way is not None and 0.0 <= t - self._in_way[0] < config.yield_release_s:

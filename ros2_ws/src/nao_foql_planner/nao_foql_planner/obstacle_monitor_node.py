@@ -98,8 +98,9 @@ def _specs():
         parameters.Spec('moved_in_scans', monitor.moved_in_scans, 'a return that moved into space the map had '
                         'seen free is a moving one for this many scans: it makes the robot yield instead of '
                         'starting a plan (3 s at 10 Hz)', runtime=True, low=1, high=100000),
-        parameters.Spec('moving_apart_m', monitor.moving_apart_m, '... unless an older return lies this close to '
-                        'it: the far side of a static object, seen later [m]', runtime=True, low=0.001, high=5.0),
+        parameters.Spec('moving_apart_m', monitor.moving_apart_m, '... unless a return of the room lies this '
+                        'close to it: the far side or the edge of a static object [m]', runtime=True, low=0.001,
+                        high=5.0),
         parameters.Spec('yield_min_points', monitor.yield_min_points, 'moving returns in the way needed to yield '
                         '(walking past the paper\'s objects, their far sides gave up to 4 at once)', runtime=True,
                         low=1, high=10000),
@@ -116,6 +117,16 @@ def _specs():
                         low=0.001, high=5.0),
         parameters.Spec('yield_release_s', monitor.yield_release_s, 'the robot walks on once the way has been '
                         'clear of moving returns this long [s]', runtime=True, low=0.01, high=60.0),
+        parameters.Spec('prediction_horizon_s', monitor.prediction_horizon_s, 'tracked moving bodies are '
+                        'predicted this far ahead at constant velocity [s]', runtime=True, low=0.1, high=60.0),
+        parameters.Spec('min_body_speed_m_s', monitor.min_body_speed_m_s, 'slower bodies are not predicted '
+                        '[m/s]', runtime=True, low=0.001, high=5.0),
+        parameters.Spec('walk_on_speed_m_s', monitor.walk_on_speed_m_s, 'the walk as predicted [m/s]',
+                        runtime=True, low=0.001, high=2.0),
+        parameters.Spec('stand_hit_m', monitor.stand_hit_m, 'standing is unsafe when a moving body is predicted '
+                        'this close to the robot\'s centre [m] ...', runtime=True, low=0.001, high=5.0),
+        parameters.Spec('walk_out_gain_m', monitor.walk_out_gain_m, '... and the robot walks on out of its way '
+                        'when that keeps this much more [m]', runtime=True, low=0.001, high=5.0),
         parameters.Spec('pose_timeout', 0.5, 'a scan whose pose has not come within this is dropped [s]',
                         runtime=True, low=0.001, high=60.0),
         parameters.Spec('map_publish_rate_hz', 2.0, 'rate of /foql/local_map [Hz]', low=0.01, high=50.0),
@@ -175,7 +186,7 @@ class ObstacleMonitorNode(Node):
         self.map_publisher = self.create_publisher(OccupancyGrid, '/foql/local_map', LATCHED)
         self.checked_publisher = self.create_publisher(Header, '/foql/monitor/checked', 10)
         self.yield_publisher = self.create_publisher(Yield, '/foql/yield', 10)
-        self.was_yielding = False
+        self.yield_state = 'clear'
         self.create_subscription(LaserScan, '/scan', self.on_scan, qos_profile_sensor_data)
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
         self.create_subscription(Path, '/foql/path', self.on_path, LATCHED)
@@ -290,22 +301,25 @@ class ObstacleMonitorNode(Node):
             self.get_logger().info(self.monitor.deferred, throttle_duration_sec=2.0)
         if alert is not None:
             self.publish_alert(alert, msg.header.stamp, pose)
-        self.publish_yield(self.monitor.yielding, msg.header.stamp)
+        self.publish_yield(self.monitor.yielding or self.monitor.walking_out, msg.header.stamp)
         self.checked_publisher.publish(Header(stamp=msg.header.stamp, frame_id='map'))
 
     def publish_yield(self, decision, stamp):
         """/foql/yield for this scan, before it is announced as checked (the controller walks on checked
-        scans); a log line when the robot starts and stops yielding."""
-        out = Yield(yielding=decision is not None, points_in_way=0 if decision is None else decision.points_in_way,
+        scans): a decision of the monitor's (a yield, or walking out of a body's way with moving returns in
+        it: yielding false, its reason said) or none; a log line when the robot starts and stops either."""
+        out = Yield(yielding=decision is not None and decision.yielding,
+                    points_in_way=0 if decision is None else decision.points_in_way,
                     closest_m=math.inf if decision is None else decision.closest_m,
                     reason='' if decision is None else decision.reason)
         out.header.stamp = stamp
         out.header.frame_id = 'map'
         self.yield_publisher.publish(out)
-        if out.yielding != self.was_yielding:
-            self.get_logger().info(f'yielding: {decision.reason}' if out.yielding else
-                                   'the way is clear of moving returns: walking on')
-        self.was_yielding = out.yielding
+        state = 'clear' if decision is None else ('yielding' if decision.yielding else 'walking out')
+        if state != self.yield_state:
+            self.get_logger().info({'yielding': f'yielding: {out.reason}', 'walking out': out.reason,
+                                    'clear': 'the way is clear of moving returns: walking on'}[state])
+        self.yield_state = state
 
     def publish_alert(self, alert, stamp, pose):
         self.publish_map()
