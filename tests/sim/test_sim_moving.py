@@ -159,8 +159,14 @@ def test_the_robot_walking_into_a_walker_counts_against_it():
         drive(simulation, (0.16, 0.0, 0.0), 4.0)
         status = simulation.status()
         events = simulation.collision_monitor.events
+        contacts = simulation.contacts
+        simulation.reset()
+        assert simulation.contacts == []
     assert (status.collisions, status.collisions_hit_standing) == (1, 0)
     assert [kind for _, kind in events] == [ROBOT_MOVING]
+    # what the simulator node logs: when, with what, where the robot was
+    assert [(contact.body, contact.kind) for contact in contacts] == [('obstacle 0 (moving cylinder)', ROBOT_MOVING)]
+    assert 0.0 < contacts[0].sim_time < 4.0 and 0.0 < contacts[0].x < 0.8 and abs(contacts[0].y) < 0.05
 
 
 def test_no_robot_node_reads_the_true_obstacle_poses():

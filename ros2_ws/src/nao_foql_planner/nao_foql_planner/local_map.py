@@ -9,7 +9,7 @@ Nav2's obstacle layer.
 
 Grid. Cells of resolution_m (0.025 m: the planner plans at a 0.35 m safe
 distance and the mission must keep 0.28 m: quantisation must stay at 1-2 cm)
-in a window of size_m (10 m, 400 x 400 cells, 5.92 MB). A cell is addressed by
+in a window of size_m (10 m, 400 x 400 cells, 6.08 MB). A cell is addressed by
 its map-frame index (floor(x / resolution), floor(y / resolution)), so a point
 on a boundary belongs to the cell above it, and it keeps that index for ever:
 when the laser is farther than recentre_distance_m (0.5 m) from the window's

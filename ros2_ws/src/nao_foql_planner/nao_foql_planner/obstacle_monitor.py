@@ -41,8 +41,10 @@ States, one goal at a time (the goal in force on /foql/goal):
 Moving returns (those the local map saw move into free space, issue 12) stand
 apart in walking and following: they neither trigger, nor invalidate the path,
 nor go into an alert; in the way ahead they make the robot yield (stand, no
-alert) until the way has been clear of them for yield_release_s. A plan round
-where a person is now leads into where they will be (docs/planner.md).
+alert) until the way has been clear of them for yield_release_s, unless
+standing would leave the robot in a tracked body's way and walking on gets it
+out (_walk_out). A plan round where a person is now leads into where they will
+be (docs/planner.md).
 A new goal resets everything to walking and forgets which cells were known,
 so no state left from the old goal can blind the monitor.
 """

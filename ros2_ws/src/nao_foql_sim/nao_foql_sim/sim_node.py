@@ -37,6 +37,7 @@ from sensor_msgs.msg import JointState, LaserScan
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
+from nao_foql_sim.collisions import ROBOT_MOVING
 from nao_foql_sim.pacing import (
     TIME_EPSILON_S, CommandLockstep, LockstepConfig, Permit, RealTimePacer, fallback_real_time_factor)
 from nao_foql_sim.parameters import Spec, declare, watch
@@ -228,6 +229,7 @@ class SimNode(Node):
 
     def _loop(self):
         next_status = 0.0
+        self._contacts_logged = 0
         self._wall_start = time.monotonic()
         permit = None
         while True:
@@ -242,6 +244,7 @@ class SimNode(Node):
             if self._reset_requested.is_set():
                 self._reset_requested.clear()
                 self.sim.reset()
+                self._contacts_logged = 0
                 self.get_logger().info('reset to the start pose')
             with self._command_lock:
                 command, self._command = self._command, None
@@ -250,6 +253,7 @@ class SimNode(Node):
                 self.sim.set_command(*velocity, t=received_at)
                 self._last_command_time = received_at
             self.publish_step(self.sim.step())
+            self.log_contacts()
             if self.sim.sim_time >= next_status:
                 next_status += STATUS_PERIOD_S
                 self.status_publisher.publish(self.status_message(to_time(self.sim.sim_time)))
@@ -259,6 +263,19 @@ class SimNode(Node):
                     f'fell {dropped:.2f} s of sim time behind {factor_text(self.pacer.real_time_factor)} '
                     f'(stopped or slow machine): pacing re-based, the lost time is not made up',
                     throttle_duration_sec=LOG_THROTTLE_S)
+
+    def log_contacts(self):
+        """A line for each collision that started (a reset starts the list again)."""
+        contacts = self.sim.contacts
+        for contact in contacts[self._contacts_logged:]:
+            x, y, _ = self.map_pose(Pose2D(contact.x, contact.y, 0.0))
+            if contact.kind == ROBOT_MOVING:
+                self.get_logger().warn(f'collision at sim time {contact.sim_time:.2f} s: the robot moved into '
+                                       f'{contact.body} at ({x:.2f}, {y:.2f}) in map')
+            else:
+                self.get_logger().info(f'contact at sim time {contact.sim_time:.2f} s: {contact.body} walked into '
+                                       f'the robot standing at ({x:.2f}, {y:.2f}) in map')
+        self._contacts_logged = len(contacts)
 
     def log_permit(self, previous, permit):
         """One line when lockstep starts holding the clock and one when it stops (throttled if it flaps)."""

@@ -91,6 +91,15 @@ class SimStatus(NamedTuple):
     obstacle_clock_start: float = math.nan   # sim time at which the moving obstacles' clock started; NaN: not yet
 
 
+class Contact(NamedTuple):
+    """A collision that started: when, with what, of which kind (collisions.py), the robot's true place."""
+    sim_time: float
+    body: str                 # e.g. 'obstacle 1 (moving box)', 'landmark 0 (pole)'
+    kind: str                 # collisions.ROBOT_MOVING or collisions.HIT_STANDING
+    x: float                  # the robot's true position (world frame) [m]
+    y: float
+
+
 class ObstacleState(NamedTuple):
     """A moving obstacle's true state at the current sim time, world (scenario) frame."""
     index: int                # its index in scenario.obstacles
@@ -127,6 +136,7 @@ class Simulation:
         self.laser = HeadLaser(self.world.client, self.config.laser, np.random.default_rng(laser_seed),
                                self.config.ray_threads)
         self.collision_monitor.reset()
+        self.contacts = []          # Contact of every collision that started this run, in order
         self._obstacle_epoch = 0.0 if self.config.obstacle_clock == 'sim_start' else None
         self._pose_robot()
         self.world.move_obstacles(self.obstacle_time)
@@ -226,7 +236,17 @@ class Simulation:
 
     def _check_collisions(self):
         truth = self.walker.ground_truth()
-        self.collision_monitor.update(truth[3:], self._moving_velocities(), robot_yaw=truth[2])
+        started = self.collision_monitor.update(truth[3:], self._moving_velocities(), robot_yaw=truth[2])
+        for body, kind in self.collision_monitor.events[len(self.collision_monitor.events) - started:]:
+            self.contacts.append(Contact(self.sim_time, self._body_name(body), kind, float(truth.x), float(truth.y)))
+
+    def _body_name(self, body: int) -> str:
+        """How a log line names a collidable body: its place in the scenario."""
+        if body in self.world.obstacle_ids:
+            index = self.world.obstacle_ids.index(body)
+            obstacle = self.scenario.obstacles[index]
+            return f'obstacle {index} ({"moving " if obstacle.moving else ""}{obstacle.shape})'
+        return f'landmark {self.world.pole_ids.index(body)} (pole)'
 
     def ground_truth(self) -> PlanarState:
         """The true pose in the scenario (world) frame and the true body velocity. Evaluation only."""
