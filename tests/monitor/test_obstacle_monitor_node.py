@@ -1,5 +1,5 @@
 """obstacle_monitor in a real rclpy graph: the local map it owns, alerts for the goal in force, bad scans,
-goal changes and unreachable goals, runtime parameters."""
+goal changes and unreachable goals, runtime parameters, standing for a moving body and walking out of its way."""
 import math
 import signal
 
@@ -11,6 +11,7 @@ from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import LaserScan
 
+from nao_foql_planner.obstacle_monitor import MonitorConfig
 from test_obstacle_monitor import ANGLE_MIN, BEAMS, INCREMENT, scan_of_poles
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -262,3 +263,31 @@ def test_every_checked_scan_is_announced_with_its_stamp_after_its_alert(monitor,
     ros_graph.spin_until(lambda: any(h.stamp == alert.header.stamp for h in checked), 10.0, 'the check')
     stamps = [(h.stamp.sec, h.stamp.nanosec) for h in checked]
     assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps)
+
+
+def test_a_body_crossing_the_standing_robot_s_lane_is_stood_for_then_walked_out_of(monitor, ros_graph):
+    """/foql/yield: yielding while the body's velocity is unknown, then (yielding false, the reason said)
+    walking out of its way once standing is predicted to leave the robot in it."""
+    from nao_foql_msgs.msg import Yield
+    from std_msgs.msg import Header
+    yields = ros_graph.subscribe('/foql/yield', Yield)
+    checked = ros_graph.subscribe('/foql/monitor/checked', Header)
+    monitor.send_goal(3.0, 0.0)
+
+    def step_checked(poles):
+        count = len(checked)
+        monitor.step(poles, (0.0, 0.0, 0.0))
+        ros_graph.spin_until(lambda: len(checked) > count, 10.0, 'the scan checked')
+
+    for _ in range(5):                                    # the free space round the robot seen first
+        step_checked([])
+    ros_graph.spin_until(lambda: len(yields) >= 5, 10.0, 'a decision for each scan')
+    first = len(yields)
+    for scan in range(12):                                # a 0.2 m-radius body crossing the robot's place
+        step_checked([(0.0, -0.6 + 0.015 * scan, 0.2)])
+    ros_graph.spin_until(lambda: len(yields) >= first + 12, 10.0, 'a decision for each scan')
+    states = ['Y' if y.yielding else 'W' if 'walking out' in y.reason else '.' for y in yields[first:]]
+    assert ''.join(states).startswith('YYY') and 'W' in states, states
+    walk_out = next(y for y in yields[first:] if 'walking out' in y.reason)
+    assert not walk_out.yielding and walk_out.points_in_way >= MonitorConfig().yield_min_points
+    assert 'walking out of a moving body' in monitor.log()
