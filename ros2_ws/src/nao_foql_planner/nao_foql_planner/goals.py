@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nao_foql_planner.validation import require_positive
+
 GOAL_FRAMES = ('map', 'odom', 'base_link')
 
 
@@ -39,11 +41,7 @@ class GoalRules:
     duplicate_tolerance_m: float = 0.01
 
     def __post_init__(self):
-        for name in ('max_distance_m', 'safe_distance_m', 'duplicate_tolerance_m'):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
-                                                                                     and value > 0.0):
-                raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
+        require_positive(self, ('max_distance_m', 'safe_distance_m', 'duplicate_tolerance_m'))
 
 
 def compose(pose, point):

@@ -21,6 +21,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from nao_foql_planner.validation import require_positive
+
 
 @dataclass(frozen=True)
 class BodyTrackerConfig:
@@ -32,11 +34,8 @@ class BodyTrackerConfig:
     max_speed_m_s: float = 2.0        # a faster fit is not believed [m/s]
 
     def __post_init__(self):
-        for name in ('link_m', 'gate_m', 'lost_after_s', 'velocity_window_s', 'min_span_s', 'max_speed_m_s'):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
-                                                                                     and value > 0.0):
-                raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
+        require_positive(self, ('link_m', 'gate_m', 'lost_after_s', 'velocity_window_s', 'min_span_s',
+                                'max_speed_m_s'))
         if self.min_span_s > self.velocity_window_s:
             raise ValueError(f'min_span_s ({self.min_span_s}) must not exceed velocity_window_s '
                              f'({self.velocity_window_s})')

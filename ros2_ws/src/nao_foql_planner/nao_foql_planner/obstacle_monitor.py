@@ -56,6 +56,7 @@ import numpy as np
 
 from nao_foql_planner.moving_bodies import BodyTracker, predicted_clearance
 from nao_foql_planner.smoothing import polyline_distances, rest_of_path
+from nao_foql_planner.validation import require_positive
 
 WALKING, AWAITING_PLAN, FOLLOWING, HOLDING = 'walking', 'awaiting_plan', 'following', 'holding'
 
@@ -93,15 +94,12 @@ class MonitorConfig:
     laser_yaw: float = 0.0
 
     def __post_init__(self):
-        for name in ('trigger_distance', 'safe_distance', 'perception_radius', 'same_obstacle_radius',
-                     'path_clearance', 'path_end_tolerance', 'plan_timeout_s', 'min_replan_interval_s',
-                     'yield_distance_m', 'yield_corridor_m', 'yield_release_s', 'moving_apart_m',
-                     'approach_corridor_m', 'approach_window_s', 'approach_margin_m', 'prediction_horizon_s',
-                     'min_body_speed_m_s', 'walk_on_speed_m_s', 'stand_hit_m', 'walk_out_gain_m'):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
-                                                                                     and value > 0.0):
-                raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
+        require_positive(self, ('trigger_distance', 'safe_distance', 'perception_radius', 'same_obstacle_radius',
+                                'path_clearance', 'path_end_tolerance', 'plan_timeout_s', 'min_replan_interval_s',
+                                'yield_distance_m', 'yield_corridor_m', 'yield_release_s', 'moving_apart_m',
+                                'approach_corridor_m', 'approach_window_s', 'approach_margin_m',
+                                'prediction_horizon_s', 'min_body_speed_m_s', 'walk_on_speed_m_s', 'stand_hit_m',
+                                'walk_out_gain_m'))
         if self.safe_distance > self.trigger_distance:
             raise ValueError(f'safe_distance ({self.safe_distance}) must not exceed trigger_distance '
                              f'({self.trigger_distance})')

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nao_foql_planner.smoothing import path_length, rest_of_path
+from nao_foql_planner.validation import require_positive
 
 
 @dataclass(frozen=True)
@@ -36,11 +37,7 @@ class ProgressRules:
     max_plans: int = 20
 
     def __post_init__(self):
-        for name in ('min_improvement_m', 'timeout_s'):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
-                                                                                     and value > 0.0):
-                raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
+        require_positive(self, ('min_improvement_m', 'timeout_s'))
         if isinstance(self.max_plans, bool) or not isinstance(self.max_plans, int) or self.max_plans < 1:
             raise ValueError(f'max_plans must be an integer >= 1, got {self.max_plans!r}')
 
