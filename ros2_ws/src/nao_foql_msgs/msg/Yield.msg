@@ -6,4 +6,5 @@ std_msgs/Header header        # frame_id "map"; stamp of the scan checked
 bool yielding                 # true: the robot stands
 uint32 points_in_way          # moved-in returns in the way ahead
 float64 closest_m             # the nearest of them to the robot [m]; inf when there is none
-string reason
+string reason                 # why it yields; with yielding false and points_in_way > 0, why it walks on
+                              # (out of a moving body's way: standing would leave it there); else empty
