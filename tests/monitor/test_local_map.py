@@ -300,12 +300,12 @@ def test_a_return_within_guard_cells_of_a_new_return_is_not_lowered(guard_cells,
 
 # --- the paper's objects seen from a robot walking past them -------------------------------------------------
 
-def paper_walk(line_y, xs, noise, seed=0):
+def paper_walk(line_y, xs, noise, seed=0, local_map=None):
     """Walk along y = line_y (laser heading +x) past the paper's cylinder and box; yield (map, scenario) per scan."""
     from nao_foql_sim.scenario import load_scenario
     scenario = load_scenario('paper_two_obstacles')
     rng = np.random.default_rng(seed)
-    local_map = LocalMap()
+    local_map = LocalMap() if local_map is None else local_map
     angles = ANGLE_MIN + INCREMENT * np.arange(BEAMS)
     for x in xs:
         ranges = scenario.ray_ranges((x, line_y), angles, RANGE_MAX)
@@ -595,6 +595,19 @@ def test_a_pole_walking_across_seen_free_space_is_moved_in_and_the_room_is_not()
     assert len(local_map.occupied_points((1.5, 0.8), 0.1)) >= 3
 
 
+def test_a_reset_map_is_new_again():
+    """The room's cells first seen after a reset count as the room, as on a new map."""
+    from nao_foql_planner.obstacle_monitor import MonitorConfig
+    config = MonitorConfig()
+    local_map = LocalMap()
+    for _ in range(40):
+        scan(local_map, np.full(BEAMS, np.nan))
+    local_map.reset()
+    worst = max(len(walked.moved_in_points((1.0, 0.0), 3.0, config.moved_in_scans, config.moving_apart_m))
+                for walked, _ in paper_walk(0.0, np.arange(0.0, 2.5, 0.016), noise=0.01, local_map=local_map))
+    assert worst < config.yield_min_points
+
+
 def test_a_body_seen_on_the_first_scan_is_moving_once_it_has_walked_apart_from_where_it_was_seen():
     """Its first cells came out of space never observed, so they are the room's (as a static surface's are)
     until cleared: its returns next to them are not moved in, those moving_apart_m (0.15 m) beyond are."""
@@ -614,6 +627,27 @@ def test_only_the_cells_the_latest_scan_hit_are_hit_by_it():
     assert len(points) >= 3 and local_map.hit_by_latest_scan(points).all()
     scan(local_map, np.full(BEAMS, np.nan))              # sees nothing: the pole's cells stay, not hit now
     assert len(local_map.occupied_points()) == len(points) and not local_map.hit_by_latest_scan(points).any()
+
+
+def test_a_body_coming_into_view_out_of_space_never_seen_is_moving_at_once():
+    """After the map's first 30 scans: a walker behind the robot's left, never in the 240 degree view, comes
+    into it as the robot turns, and walks on into seen free space: its returns are moving from the first
+    step (counting its first cells as the room, as while the map is new, hid them for 5 scans)."""
+    local_map = LocalMap()
+    for _ in range(40):
+        scan(local_map, np.full(BEAMS, 3.0))             # heading +x: beyond 120 degrees nothing is seen
+    yaw = 0.7                                             # the robot has turned left
+    directions = np.column_stack([np.cos(ANGLE_MIN + INCREMENT * np.arange(BEAMS) + yaw),
+                                  np.sin(ANGLE_MIN + INCREMENT * np.arange(BEAMS) + yaw)])
+    counts = []
+    for step in range(5):                                 # 0.3 m/s toward +x
+        centre = np.array([-0.8 + 0.03 * step, 0.6])
+        half_b = directions @ -centre
+        discriminant = half_b ** 2 - (centre @ centre - 0.15 ** 2)
+        entry = -half_b - np.sqrt(np.maximum(discriminant, 0.0))
+        scan(local_map, np.where((discriminant >= 0) & (entry > 0), entry, 3.0), laser=(0.0, 0.0, yaw))
+        counts.append(len(local_map.moved_in_points((0.0, 0.0), 3.0, 30, 0.15)))
+    assert counts[0] == 0 and min(counts[1:]) >= 3 and counts[-1] >= 5, counts
 
 
 @pytest.mark.parametrize('scans_after, moved', [(29, True), (30, False)])

@@ -336,6 +336,7 @@ class LocalMap:
         self._since = np.zeros((cells, cells), dtype=np.int32)
         self._unseen = np.zeros((cells, cells), dtype=np.bool_)
         self._scans = 0
+        self._epoch = 0             # the scan count when the map was last empty (made or reset)
         self._origin_col = self._origin_row = -(cells // 2)  # centred on the map frame's origin (the start)
         self._trees = {}
 
@@ -361,6 +362,7 @@ class LocalMap:
 
     def reset(self):
         """Forget everything (the window stays where it is)."""
+        self._epoch = self._scans
         self._log_odds[:] = 0.0
         self._hit_x[:] = np.nan
         self._hit_y[:] = np.nan
@@ -438,17 +440,19 @@ class LocalMap:
         """(N, 2) returns of the occupied cells within radius_m of centre_xy that something moved into during the
         last within_scans scans: their return landed where the map had seen free space (l <= free_log_odds),
         and no return within apart_m (<=) of it belongs to the room: a cell occupied for longer than that
-        (within_scans: what has stood that long is part of the room, and a walker covers a cell for less) or
-        one whose return made it occupied out of space never observed.
+        (within_scans: what has stood that long is part of the room, and a walker covers a cell for less) or,
+        while the map is new (its first within_scans scans since it was made or reset), one whose return made
+        it occupied out of space never observed.
 
         A static surface is first seen in unknown cells, so this marks what moves (a person's front as it walks
         on); something that stays put leaves this set within_scans scans after it stopped. A surface newly seen
         from another side (the back of a box as the robot walks past it; cells next to an edge that grazing
         beams had lowered, then a noisy return hit) lies next to the cells of the object seen before: apart_m
-        leaves those out, from the map's first scans on (the room's cells first seen in unknown space count at
-        once; waiting within_scans for them, the monitor yielded to the paper room's cylinder in 4 missions of
-        20). A body first seen where nothing had been seen (on the map's first scan, or coming out of a shadow)
-        counts as moving once it has walked apart_m from the cells it was first seen in."""
+        leaves those out. While the map is new nothing is within_scans old, so the room's cells first seen in
+        unknown space count instead (without them, the monitor yielded to the paper room's cylinder in 4
+        missions of 20, 0.15-0.5 s after the goal); a body seen then counts as moving once it has walked
+        apart_m from the cells it was first seen in. Later, a body coming into view out of space never seen
+        (from behind the robot as it turns) counts as moving at once, as before."""
         if isinstance(within_scans, bool) or not isinstance(within_scans, int) or within_scans < 1:
             raise ValueError(f'within_scans must be an integer >= 1, got {within_scans!r}')
         if not (math.isfinite(apart_m) and apart_m >= 0.0):
@@ -458,7 +462,9 @@ class LocalMap:
             return points
         index = self._cell_index(points)
         horizon = self._scans - within_scans
-        old = (self._since[index] <= horizon) | self._unseen[index]
+        # the room seen while the map was new: nothing in it is within_scans old yet
+        first_seen = self._unseen[index] & (self._since[index] <= self._epoch + within_scans)
+        old = (self._since[index] <= horizon) | first_seen
         cx, cy = (float(value) for value in centre_xy)
         moved = (self._arrived[index] > horizon) & (np.hypot(points[:, 0] - cx, points[:, 1] - cy) <= radius_m)
         if apart_m > 0.0 and moved.any() and old.any():
