@@ -194,13 +194,9 @@ class Scenario:
     def encloses(self, point_xyz, t=0.0) -> bool:
         """Whether the point (x, y, z) lies inside an obstacle or a pole (all stand on the floor) at time t."""
         x, y, z = (float(value) for value in point_xyz)
-        xy = np.array([[x, y]])
-        for obstacle in self.obstacles:
-            if z < obstacle.height:
-                single = replace(self, obstacles=(obstacle,), landmarks=())
-                if single.clearance(xy, t)[0] < 0.0:
-                    return True
-        return any(z < pole.height and math.hypot(x - pole.x, y - pole.y) < pole.radius for pole in self.landmarks)
+        taller = replace(self, obstacles=tuple(o for o in self.obstacles if z < o.height),
+                         landmarks=tuple(p for p in self.landmarks if z < p.height))
+        return bool(taller.clearance(np.array([[x, y]]), t)[0] < 0.0)
 
     def ray_ranges(self, origin: tuple[float, float], angles: np.ndarray, max_range: float,
                    t: float = 0.0) -> np.ndarray:
