@@ -21,6 +21,9 @@ from process_guard import die_with_parent
 from ros_domains import claim_domain_id
 from rosgraph_types import message_class  # noqa: F401  (re-exported for tests)
 
+RESEND_AFTER_S = 3.0   # a parameter request unanswered this long is sent again (RosGraph.call)
+
+
 def isolated_env(domain_id, log_dir):
     """The environment variables that isolate one graph's traffic and logs."""
     return {
@@ -159,12 +162,30 @@ class RosGraph:
         return received[:count]
 
     def call(self, service_type, name, request, timeout=20.0):
-        """Call a service once it is available and return the response."""
+        """Call a service once it is available and return the response.
+
+        service_is_ready sees the server's request reader, not that the server has matched this client's
+        response reader: Fast DDS then drops the response ("failed to send response (timeout)", seen in a
+        full run). A parameter service's request (rcl_interfaces) is idempotent, so it is sent again every
+        RESEND_AFTER_S until one is answered; any other service is called once.
+        """
         client = self.node.create_client(service_type, name)
         self.spin_until(client.service_is_ready, timeout, f'service {name}')
-        future = client.call_async(request)
-        self.spin_until(future.done, timeout, f'a response from {name}')
-        return future.result()
+        resend = service_type.__module__.startswith('rcl_interfaces.')
+        futures = [client.call_async(request)]
+        answered = lambda: any(future.done() for future in futures)  # noqa: E731
+        deadline = time.monotonic() + timeout
+        while True:
+            remaining = deadline - time.monotonic()
+            try:
+                self.spin_until(answered, min(remaining, RESEND_AFTER_S) if resend else remaining,
+                                f'a response from {name}')
+                break
+            except TimeoutError:
+                if not resend or remaining <= RESEND_AFTER_S:
+                    raise
+                futures.append(client.call_async(request))
+        return next(future for future in futures if future.done()).result()
 
     def set_parameters(self, node_name, timeout=20.0, **values):
         """Set parameters of a node through its parameter service (as `ros2 param set` does); the results."""

@@ -262,13 +262,17 @@ def test_scans_are_stamped_when_the_robot_took_them_not_when_they_arrived(start)
             return original()
 
         fake.nao.laser_value = laser_value
-        wait_for(lambda: recorder.count('scan') >= 4, what='scans')
+        wait_for(lambda: recorder.count('scan') >= 6, what='scans')
         with recorder.lock:
-            arrivals = list(recorder.acquired['scan'][-3:])
+            arrivals = list(recorder.acquired['scan'][-5:])
+        offsets = []
         for arrival, acquired in arrivals:
             taken = min(sampled, key=lambda t: abs(t - acquired))
-            assert abs(acquired - taken) < 0.03            # the midpoint of the round trip
+            offsets.append(abs(acquired - taken))
             assert arrival - taken > 0.08                  # arrival is half a round trip later
+        # The stamp is the midpoint of the round trip, so one leg slowed by a loaded machine moves a single
+        # stamp (one CI run: 0.064 s off); stamping at the request or at arrival puts every one 0.1 s off.
+        assert float(np.median(offsets)) < 0.03, offsets
     finally:
         fake.close()
 
