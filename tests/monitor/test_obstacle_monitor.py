@@ -492,3 +492,21 @@ def test_once_walking_out_the_robot_walks_on_while_that_keeps_no_less_than_stand
     robot = lane_robot(walk_out_gain_m=gain + 0.05)                      # as a new decision
     walk_body(robot, *LANE, scans=3)
     assert walk_body(robot, *LANE, scans=2, first=3)[-1][1] is None
+
+
+def test_the_moving_returns_of_the_whole_window_are_found_beyond_the_monitor_s_reach():
+    """The planner's goal checks leave these out: a body walking past a goal 3 m away is no obstacle there."""
+    robot = Robot()
+    static = (1.0, 1.0, 0.1)
+    for _ in range(CONFIG.moved_in_scans + 10):
+        robot.scan([static], (0.0, 0.0, 0.0))
+    for step in range(5):
+        robot.scan([static, (3.0, -0.5 + 0.03 * step, 0.2)], (0.0, 0.0, 0.0))
+    moving = robot.monitor.moving_in_window()
+    assert len(moving) >= CONFIG.yield_min_points
+    # the body's front along its way from y = -0.5 to -0.38 (cells it left in its own shadow stay until seen)
+    assert np.all(np.hypot(moving[:, 0] - 3.0, moving[:, 1] - np.clip(moving[:, 1], -0.5, -0.38)) <= 0.2 + 0.03)
+    assert not len(robot.map.moved_in_points((0.0, 0.0), 2.0, CONFIG.moved_in_scans, CONFIG.moving_apart_m))
+    for _ in range(CONFIG.moved_in_scans):                    # it stops: part of the room, as in update
+        robot.scan([static, (3.0, -0.5 + 0.03 * 4, 0.2)], (0.0, 0.0, 0.0))
+    assert not len(robot.monitor.moving_in_window())

@@ -10,6 +10,7 @@ from nao_foql_msgs.msg import GoalStatus, ObstacleAlert
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import LaserScan
+from std_msgs.msg import Header
 
 from nao_foql_planner.obstacle_monitor import MonitorConfig
 from test_obstacle_monitor import ANGLE_MIN, BEAMS, INCREMENT, scan_of_poles
@@ -137,6 +138,42 @@ def test_the_local_map_is_published_latched_in_map_with_the_pole_in_it(monitor, 
     assert late.info.width == grid.info.width
 
 
+def test_each_map_comes_with_its_moving_returns_stamped_alike(monitor, ros_graph):
+    """/foql/local_map/moving (PointCloud2 in map) holds the map's moving returns, stamped as the map is, so the
+    planner can pair the two: a body walking in; a static pole never in it."""
+    from sensor_msgs.msg import PointCloud2
+    from nao_foql_planner.point_clouds import cloud_xy
+    clouds = ros_graph.subscribe('/foql/local_map/moving', PointCloud2, LATCHED)
+    checked = ros_graph.subscribe('/foql/monitor/checked', Header)
+
+    def step_checked(poles):
+        count = len(checked)
+        monitor.step(poles, (0.0, 0.0, 0.0))
+        ros_graph.spin_until(lambda: len(checked) > count, 10.0, 'the scan checked')
+
+    timer = ros_graph.node.create_timer(0.1, lambda: monitor.step([POLE], (0.0, 0.0, 0.0)))  # until /checked is
+    ros_graph.spin_until(lambda: checked, 20.0, 'a scan checked')                            # matched: repeat
+    ros_graph.node.destroy_timer(timer)
+    for _ in range(MonitorConfig().moved_in_scans + 5):
+        step_checked([POLE])
+    ros_graph.spin_until(lambda: len(monitor.maps) and clouds, 10.0, 'a map and its cloud')
+    assert not len(cloud_xy(clouds[-1]))
+    body = (2.5, -0.5, 0.2)                                   # beyond the monitor's reach round the robot
+    for scan in range(5):
+        step_checked([POLE, (body[0], body[1] + 0.03 * scan, body[2])])
+    count = len(clouds)
+    ros_graph.spin_until(lambda: len(clouds) > count + 1 and len(monitor.maps) >= 2, 10.0, 'a newer map and cloud')
+    cloud = clouds[-1]
+    assert cloud.header.frame_id == 'map'
+    ros_graph.spin_until(lambda: any(grid.header.stamp == cloud.header.stamp for grid in monitor.maps), 10.0,
+                         'the map stamped as the cloud')
+    moving = cloud_xy(cloud)
+    assert len(moving) >= MonitorConfig().yield_min_points
+    # the body along its way (cells it left in its own shadow stay until seen)
+    along = np.clip(moving[:, 1], body[1], body[1] + 0.12)
+    assert np.all(np.hypot(moving[:, 0] - body[0], moving[:, 1] - along) <= body[2] + 0.03)
+
+
 def test_an_alert_for_the_goal_in_force_at_the_trigger_distance(monitor, ros_graph):
     goal = monitor.send_goal()
     alert, x = monitor.walk_until_alert([POLE], start=0.08)
@@ -257,7 +294,6 @@ def test_a_stop_signal_exits_cleanly_while_scans_arrive(monitor, ros_graph, sig)
 
 
 def test_every_checked_scan_is_announced_with_its_stamp_after_its_alert(monitor, ros_graph):
-    from std_msgs.msg import Header
     checked = ros_graph.subscribe('/foql/monitor/checked', Header)
     alert, _ = monitor.walk_until_alert([POLE], start=0.08)
     ros_graph.spin_until(lambda: any(h.stamp == alert.header.stamp for h in checked), 10.0, 'the check')
@@ -269,7 +305,6 @@ def test_a_body_crossing_the_standing_robot_s_lane_is_stood_for_then_walked_out_
     """/foql/yield: yielding while the body's velocity is unknown, then (yielding false, the reason said)
     walking out of its way once standing is predicted to leave the robot in it."""
     from nao_foql_msgs.msg import Yield
-    from std_msgs.msg import Header
     yields = ros_graph.subscribe('/foql/yield', Yield)
     checked = ros_graph.subscribe('/foql/monitor/checked', Header)
     monitor.send_goal(3.0, 0.0)

@@ -1,6 +1,7 @@
 """foql_planner in a real rclpy graph: the goal rule, alert -> latched /foql/path + /foql/stats, honest ends,
 runtime parameters, the service."""
 import array
+import itertools
 import math
 import pathlib
 import signal
@@ -16,6 +17,7 @@ from nao_foql_msgs.srv import PlanPath
 from nav_msgs.msg import OccupancyGrid, Path
 from nao_foql_planner.smoothing import path_clearance, path_length
 from rclpy.time import Time
+from sensor_msgs.msg import PointCloud2
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -45,12 +47,14 @@ class Planner:
         self.alerts = graph.node.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
         self.poses = graph.node.create_publisher(PoseWithCovarianceStamped, '/slam/pose', 10)
         self.maps = graph.node.create_publisher(OccupancyGrid, '/foql/local_map', LATCHED)
+        self.moving = graph.node.create_publisher(PointCloud2, '/foql/local_map/moving', LATCHED)
         self.goals = graph.subscribe('/foql/goal', PoseStamped, LATCHED)
         self.statuses = graph.subscribe('/foql/goal_status', GoalStatus, LATCHED)
         self.paths = graph.subscribe('/foql/path', Path, LATCHED)
         self.stats = graph.subscribe('/foql/stats', LearningStats)
         for publisher, topic in ((self.goal_pose, '/goal_pose'), (self.alerts, '/foql/alert'),
-                                 (self.poses, '/slam/pose'), (self.maps, '/foql/local_map')):
+                                 (self.poses, '/slam/pose'), (self.maps, '/foql/local_map'),
+                                 (self.moving, '/foql/local_map/moving')):
             graph.spin_until(lambda p=publisher: p.get_subscription_count() > 0, 30.0, f'the planner on {topic}')
         graph.spin_until(lambda: graph.node.count_publishers('/foql/stats') > 0, 30.0, 'the planner publishing')
 
@@ -85,9 +89,17 @@ class Planner:
         self.alerts.publish(msg)
         return msg
 
-    def send_map(self, occupied_xy, resolution=0.025, origin=(-2.0, -2.0), cells=200):
+    def send_map(self, occupied_xy, resolution=0.025, origin=(-2.0, -2.0), cells=200, moving_xy=None,
+                 moving_stamp=None):
+        """The local map, and (moving_xy given) the monitor's moving returns in it, stamped as the map is
+        unless moving_stamp says otherwise."""
         grid = OccupancyGrid()
         grid.header.frame_id = 'map'
+        grid.header.stamp = self.graph.node.get_clock().now().to_msg()
+        if moving_xy is not None:
+            from std_msgs.msg import Header
+            from nao_foql_planner.point_clouds import xy_cloud
+            self.moving.publish(xy_cloud(moving_xy, Header(stamp=moving_stamp or grid.header.stamp, frame_id='map')))
         grid.info.resolution = resolution
         grid.info.width = grid.info.height = cells
         grid.info.origin.position.x, grid.info.origin.position.y = origin
@@ -214,6 +226,42 @@ def test_a_goal_in_the_danger_area_of_the_local_map_is_rejected(planner, ros_gra
                          == GoalStatus.REJECTED, 20.0, 'the map reaching the planner')
     assert 'danger area' in planner.statuses[-1].reason
     assert planner.send_goal(2.0, -0.1).status == GoalStatus.ACCEPTED  # > 0.35 m from every occupied cell
+
+
+def test_a_goal_beside_a_moving_body_is_accepted_and_beside_a_static_one_rejected(planner, ros_graph):
+    """The map's cells that hold the monitor's moving returns (the cloud stamped as the map) are no obstacle to
+    a goal: a person walking past it moves on. A cloud of another map's stamp says nothing of this map."""
+    body = pole_outline(2.0, 0.3, radius=0.02)
+    planner.send_map(body, moving_xy=body, moving_stamp=Time(seconds=1).to_msg())
+    tries = itertools.count()  # until a map has reached the planner, a goal each try: one accepted is in force
+
+    def goal_status():         # goals 0.015 m apart on a circle 0.30 m round the body: all in its danger area
+        angle = 0.05 * next(tries)
+        return planner.send_goal(2.0 + 0.3 * math.cos(angle), 0.3 + 0.3 * math.sin(angle)).status
+
+    ros_graph.spin_until(lambda: goal_status() == GoalStatus.REJECTED, 20.0, 'the map reaching the planner')
+    planner.send_map(body, moving_xy=body)
+    ros_graph.spin_until(lambda: goal_status() == GoalStatus.ACCEPTED, 20.0,
+                         'the map and its moving returns reaching the planner')
+    planner.send_map(body, moving_xy=body[:12])            # half of it moving, half standing
+    ros_graph.spin_until(lambda: goal_status() == GoalStatus.REJECTED, 20.0, 'the standing half in the danger area')
+
+
+def test_a_body_walking_past_the_goal_does_not_end_the_mission(ros_graph):
+    """goal_blocked_timeout_s counts only what stands there: a moving body beside the goal for longer is waited
+    for; once it stands (the monitor says it is no longer moving), the timeout runs."""
+    planner = Planner(ros_graph, 'goal_blocked_timeout_s:=0.5')
+    planner.send_goal(2.0, 0.0)
+    body = pole_outline(2.0, 0.0, radius=0.2)
+    timer = ros_graph.node.create_timer(0.1, lambda: planner.send_map(body, moving_xy=body))
+    began = ros_graph.node.get_clock().now()
+    ros_graph.spin_until(lambda: (ros_graph.node.get_clock().now() - began).nanoseconds > 2.0e9, 10.0,
+                         'an observation window of four timeouts')
+    ros_graph.node.destroy_timer(timer)
+    assert planner.statuses[-1].status == GoalStatus.ACCEPTED, planner.statuses[-1].reason
+    planner.send_map(body, moving_xy=np.empty((0, 2)))
+    ros_graph.spin_until(lambda: planner.statuses[-1].status == GoalStatus.UNREACHABLE, 20.0, 'UNREACHABLE')
+    assert 'inside the danger area' in planner.statuses[-1].reason
 
 
 def test_the_same_goal_twice_changes_nothing(planner, ros_graph):

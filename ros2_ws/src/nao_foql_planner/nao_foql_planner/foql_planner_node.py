@@ -14,7 +14,11 @@ stamped with the alert's stamp) is learned with the chosen learner. The alert
 carries the local obstacle map's points near the robot (obstacle_monitor owns
 the map: everything seen, far sides included, at the exact positions of the
 returns). /foql/local_map itself, whose cell centres are up to 1.8 cm off the
-returns, serves the goal checks, where that error only makes them stricter.
+returns, serves the goal checks, where that error only makes them stricter;
+its cells that hold one of the monitor's moving returns (/foql/local_map/moving,
+stamped as the map) are left out of them, as the monitor leaves moving returns
+out of alerts: a person walking past the goal does not make it unreachable, and
+one who stands there for moved_in_scans is an obstacle like any other.
 
 Honest ends. The goal is declared UNREACHABLE on /foql/goal_status (the
 controller stands, bringup exits 3) when the goal lies in the danger area of
@@ -26,6 +30,8 @@ LEARNER_ATTEMPTS tries, or when the robot makes no progress (progress.py). A
 robot that the controller says is at the goal (/fpi/error goal_reached, for the
 goal in force) owes no progress.
 """
+import collections
+import itertools
 import math
 import sys
 import time
@@ -39,20 +45,25 @@ from nao_foql_msgs.srv import PlanPath
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
 from rclpy.time import Time
+from sensor_msgs.msg import PointCloud2
 
 from nao_foql_planner import parameters
 from nao_foql_planner.config import COLLISION_OPTIONS, FIS_DANGER_READINGS, OFF_BOARD_OPTIONS, PlannerConfig
 from nao_foql_planner.goals import GoalRejected, GoalRules, check_goal, goal_in_map, same_goal
 from nao_foql_planner import learning_loops
 from nao_foql_planner.planning import EXACT, PLANNERS, plan
+from nao_foql_planner.point_clouds import cloud_xy
 from nao_foql_planner.qos import GOAL_STATUS_QOS, LATCHED
 from nao_foql_planner.progress import ProgressRules, ProgressWatch, route_remaining
 from nao_foql_planner.ros_main import run_node
 from nao_foql_planner.smoothing import smooth_path
 
 LEARNER_ATTEMPTS = 3        # seeds tried before a learner failure ends the mission
+MOVING_RETURNS_KEPT = 4      # clouds kept for their maps (one is published right before each map)
+PENDING_MAP_WAIT_S = 0.2     # wall time a map waits for its moving returns (published right before it)
 WATCH_PERIOD_S = 0.5        # progress and blocked-goal checks
 OCCUPIED = 100
+CELL_EDGE_TOLERANCE = 1e-4   # of a cell: 2.5 um at 0.025 m, beyond float32's 0.5 um at 5 m
 
 
 def yaw_of(q):
@@ -76,13 +87,29 @@ def path_message(points, stamp):
     return msg
 
 
-def occupied_cell_centres(grid: OccupancyGrid) -> np.ndarray:
-    """(N, 2) map-frame centres of the occupied cells of an axis-aligned OccupancyGrid in `map`."""
+def occupied_cell_centres(grid: OccupancyGrid, leave_out_xy=()) -> np.ndarray:
+    """(N, 2) map-frame centres of the occupied cells of an axis-aligned OccupancyGrid in `map`, but those
+    that hold a point of leave_out_xy (the monitor's moving returns in this map). A point within
+    CELL_EDGE_TOLERANCE of a cell's edge leaves out the cells on both sides: the grid's resolution is a
+    float32, the monitor's a float64, and a return on an edge must not keep its own cell in."""
     info = grid.info
-    cells = np.flatnonzero(np.asarray(grid.data, dtype=np.int8) == OCCUPIED)
+    occupied = np.asarray(grid.data, dtype=np.int8) == OCCUPIED
+    leave_out = np.asarray(leave_out_xy, dtype=float).reshape(-1, 2)
+    if len(leave_out):
+        along = (leave_out - [info.origin.position.x, info.origin.position.y]) / info.resolution
+        for shift in itertools.product((-CELL_EDGE_TOLERANCE, CELL_EDGE_TOLERANCE), repeat=2):
+            cols, rows = np.floor(along + shift).astype(np.int64).T
+            inside = (cols >= 0) & (cols < info.width) & (rows >= 0) & (rows < info.height)
+            occupied[rows[inside] * info.width + cols[inside]] = False
+    cells = np.flatnonzero(occupied)
     rows, cols = np.divmod(cells, info.width)
     return np.column_stack([info.origin.position.x + (cols + 0.5) * info.resolution,
                             info.origin.position.y + (rows + 0.5) * info.resolution])
+
+
+def stamp_key(stamp):
+    """A header stamp as a dict key (messages compare by value but do not hash)."""
+    return stamp.sec, stamp.nanosec
 
 
 SPECS = [
@@ -187,6 +214,9 @@ class FoqlPlannerNode(Node):
         self.blocked_since = None   # when the goal was first seen in the danger area (node clock, s)
         self.no_path = None         # (since when, why): plans for the goal in force find no safe path
         self.map_points = np.empty((0, 2))
+        self.pending_map = None                     # a /foql/local_map waiting for its moving returns
+        self.pending_since = 0.0                    # since when (time.monotonic)
+        self.moving_returns = collections.OrderedDict()  # the last /foql/local_map/moving clouds by stamp
         self.landmarks = np.empty((0, 2))
         self.plans = 0
         self.answered = None        # stamp of the last alert planned for
@@ -205,6 +235,7 @@ class FoqlPlannerNode(Node):
         self.create_subscription(PoseWithCovarianceStamped, '/slam/pose', self.on_pose, 10)
         self.create_subscription(PoseStamped, '/slam/map_to_odom', self.on_map_to_odom, 10)
         self.create_subscription(OccupancyGrid, '/foql/local_map', self.on_local_map, LATCHED)
+        self.create_subscription(PointCloud2, '/foql/local_map/moving', self.on_moving_returns, LATCHED)
         self.create_subscription(LandmarkArray, '/slam/landmarks', self.on_landmarks, 10)
         self.create_subscription(TrackingError, '/fpi/error', self.on_tracking, 10)
         self.create_service(PlanPath, '/foql/plan', self.on_plan_request)
@@ -252,7 +283,35 @@ class FoqlPlannerNode(Node):
             self.get_logger().warn(f'/foql/local_map must be an axis-aligned grid in "map", got frame '
                                    f'"{msg.header.frame_id}": ignored', throttle_duration_sec=5.0)
             return
-        self.map_points = occupied_cell_centres(msg)
+        if stamp_key(msg.header.stamp) in self.moving_returns:
+            self.apply_local_map(msg)
+            return
+        if self.pending_map is not None:
+            self.apply_local_map(self.pending_map)   # its cloud never came: all its cells count
+        self.pending_map, self.pending_since = msg, time.monotonic()   # its cloud may still be on its way
+
+    def on_moving_returns(self, msg):
+        """The monitor's moving returns in the map of the same stamp (it publishes them right before it)."""
+        try:
+            if msg.header.frame_id != 'map':
+                raise ValueError(f'its frame is "{msg.header.frame_id}", not "map"')
+            points = cloud_xy(msg)
+        except ValueError as error:
+            self.get_logger().warn(f'/foql/local_map/moving ignored: {error}', throttle_duration_sec=5.0)
+            return
+        self.moving_returns[stamp_key(msg.header.stamp)] = points[np.all(np.isfinite(points), axis=1)]
+        while len(self.moving_returns) > MOVING_RETURNS_KEPT:
+            self.moving_returns.popitem(last=False)
+        if self.pending_map is not None and stamp_key(self.pending_map.header.stamp) in self.moving_returns:
+            self.apply_local_map(self.pending_map)
+
+    def apply_local_map(self, grid):
+        """The goal checks' obstacle points from now on: grid's occupied cells, those holding one of its own
+        moving returns (the cloud of its stamp) left out. A grid whose cloud has not come when the next grid
+        does, or after PENDING_MAP_WAIT_S (watch_goal), counts all its cells: a monitor that publishes none, or
+        a cloud lost, makes the checks stricter and a little late, never looser."""
+        self.pending_map = None
+        self.map_points = occupied_cell_centres(grid, self.moving_returns.get(stamp_key(grid.header.stamp), ()))
 
     def on_landmarks(self, msg):
         self.landmarks = np.array([[lm.position.x, lm.position.y] for lm in msg.landmarks]).reshape(-1, 2)
@@ -328,6 +387,8 @@ class FoqlPlannerNode(Node):
 
     def watch_goal(self):
         """The goal in danger for goal_blocked_timeout_s, or no progress: an honest end."""
+        if self.pending_map is not None and time.monotonic() - self.pending_since > PENDING_MAP_WAIT_S:
+            self.apply_local_map(self.pending_map)
         waiting, self.goal_waiting_for_clock = self.goal_waiting_for_clock, None
         if waiting is not None:
             self.on_goal_pose(waiting)

@@ -11,7 +11,9 @@ walks only on poses whose scan the monitor has checked, so a monitor that lags
 (or has died) holds the robot instead of letting it walk unwatched, and the
 simulator's lockstep holds the world to the monitor's pace too. The map is published latched at
 `map_publish_rate_hz` and right before every alert, so the planner plans on
-what the alert saw.
+what the alert saw; each map comes after its moving returns
+(/foql/local_map/moving, sensor_msgs/PointCloud2 in map, the map's stamp),
+which the planner leaves out of its goal checks.
 
 Inputs that can be wrong: scans in a frame other than `laser_frame` and scans
 older than or as old as the last one used (a second publisher, a replay) are
@@ -37,11 +39,12 @@ from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.time import Time
-from sensor_msgs.msg import LaserScan
+from sensor_msgs.msg import LaserScan, PointCloud2
 
 from nao_foql_planner import parameters
 from nao_foql_planner.local_map import LocalMap, LocalMapConfig
 from nao_foql_planner.obstacle_monitor import MonitorConfig, ObstacleMonitor
+from nao_foql_planner.point_clouds import xy_cloud
 from nao_foql_planner.qos import GOAL_STATUS_QOS, LATCHED
 from nao_foql_planner.ros_main import run_node
 
@@ -184,6 +187,7 @@ class ObstacleMonitorNode(Node):
         self.unnamed_checks = 0  # publisher checks that found a second /scan publisher without its node name
         self.publisher = self.create_publisher(ObstacleAlert, '/foql/alert', LATCHED)
         self.map_publisher = self.create_publisher(OccupancyGrid, '/foql/local_map', LATCHED)
+        self.moving_publisher = self.create_publisher(PointCloud2, '/foql/local_map/moving', LATCHED)
         self.checked_publisher = self.create_publisher(Header, '/foql/monitor/checked', 10)
         self.yield_publisher = self.create_publisher(Yield, '/foql/yield', 10)
         self.yield_state = 'clear'
@@ -346,9 +350,12 @@ class ObstacleMonitorNode(Node):
         return super().destroy_node()
 
     def publish_map(self):
+        """/foql/local_map, and first the moving returns in it on /foql/local_map/moving with the same stamp
+        (the planner pairs the two by stamp and leaves those cells out of its goal checks)."""
         grid = OccupancyGrid()
         grid.header.stamp = self.get_clock().now().to_msg()
         grid.header.frame_id = 'map'
+        self.moving_publisher.publish(xy_cloud(self.monitor.moving_in_window(), grid.header))
         grid.info.map_load_time = grid.header.stamp
         grid.info.resolution = float(self.local_map.resolution_m)
         grid.info.height, grid.info.width = self.local_map.shape
