@@ -510,3 +510,18 @@ def test_the_moving_returns_of_the_whole_window_are_found_beyond_the_monitor_s_r
     for _ in range(CONFIG.moved_in_scans):                    # it stops: part of the room, as in update
         robot.scan([static, (3.0, -0.5 + 0.03 * 4, 0.2)], (0.0, 0.0, 0.0))
     assert not len(robot.monitor.moving_in_window())
+
+
+def test_the_shipped_monitor_raises_an_unanswered_alert_again_several_times_while_the_planner_waits():
+    """While no path exists (a person in the only gap) the planner waits no_path_timeout_s for a board with one,
+    and each new board comes from an alert raised again after plan_timeout_s. The shipped files once said 10 s
+    against 15 s, so a yield in between left the planner one board (paper_with_walker: goal given up)."""
+    import pathlib
+    import yaml
+    from nao_foql_planner.foql_planner_node import SPECS
+    config = pathlib.Path(__file__).resolve().parents[2] / 'ros2_ws/src/nao_foql_planner/config'
+    monitor = yaml.safe_load((config / 'obstacle_monitor.yaml').read_text())['obstacle_monitor']['ros__parameters']
+    planner = yaml.safe_load((config / 'foql_planner.yaml').read_text())['foql_planner']['ros__parameters']
+    no_path_timeout_s = planner.get('no_path_timeout_s', next(s.default for s in SPECS if s.name == 'no_path_timeout_s'))
+    assert no_path_timeout_s / monitor['plan_timeout_s'] >= 5, (monitor['plan_timeout_s'], no_path_timeout_s)
+    assert monitor['plan_timeout_s'] == MonitorConfig().plan_timeout_s   # what docs/planner.md says

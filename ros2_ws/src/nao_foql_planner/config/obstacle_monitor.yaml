@@ -14,7 +14,8 @@ obstacle_monitor:
                                  # the narrow passage's walls invalidate every plan through it, and 0.27 let
                                  # the robot pass corners seen late at 0.25-0.27 m)
     path_end_tolerance: 0.15     # the avoidance path is finished this close to its end [m]
-    plan_timeout_s: 10.0         # an alert with no answer this long is raised again [s]
+    plan_timeout_s: 2.0          # an alert with no answer this long is raised again, with the map as it is then
+                                 # [s]: the planner waiting no_path_timeout_s (15 s) for a safe path plans anew
     min_replan_interval_s: 0.5   # a new alert (a replan) waits this long after the last one: at most 2 replans/s
     pose_timeout: 0.5            # a scan whose /slam/pose does not come within this is dropped [s]
     map_publish_rate_hz: 2.0     # /foql/local_map (also published right before every alert)
