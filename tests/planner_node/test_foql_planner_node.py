@@ -219,11 +219,22 @@ def test_a_bad_goal_is_rejected_once_and_the_goal_in_force_stays(planner, ros_gr
     assert planner.log_count('goal rejected') == 1
 
 
+def goals_in_danger(planner, centre=(2.0, 0.3), radius=0.3):
+    """A function sending the next goal and returning its status: goals 0.015 m apart on a circle round centre,
+    all distinct, so a goal accepted before the map had reached the planner (it is then in force, and the same
+    goal again gets no answer) is never sent again."""
+    tries = itertools.count()
+
+    def status():
+        angle = 0.05 * next(tries)
+        return planner.send_goal(centre[0] + radius * math.cos(angle), centre[1] + radius * math.sin(angle)).status
+    return status
+
+
 def test_a_goal_in_the_danger_area_of_the_local_map_is_rejected(planner, ros_graph):
     planner.send_map(pole_outline(2.0, 0.3, radius=0.02))  # cell centres 0.29-0.33 m from (2, 0)
-    tries = iter(range(100))  # until the map has reached the planner: each try a goal of its own, all in danger
-    ros_graph.spin_until(lambda: planner.send_goal(2.0 + 0.011 * (next(tries) % 3), 0.0).status
-                         == GoalStatus.REJECTED, 20.0, 'the map reaching the planner')
+    goal_status = goals_in_danger(planner)                  # 0.28 m from the cells: until the map is there
+    ros_graph.spin_until(lambda: goal_status() == GoalStatus.REJECTED, 20.0, 'the map reaching the planner')
     assert 'danger area' in planner.statuses[-1].reason
     assert planner.send_goal(2.0, -0.1).status == GoalStatus.ACCEPTED  # > 0.35 m from every occupied cell
 
@@ -233,12 +244,7 @@ def test_a_goal_beside_a_moving_body_is_accepted_and_beside_a_static_one_rejecte
     a goal: a person walking past it moves on. A cloud of another map's stamp says nothing of this map."""
     body = pole_outline(2.0, 0.3, radius=0.02)
     planner.send_map(body, moving_xy=body, moving_stamp=Time(seconds=1).to_msg())
-    tries = itertools.count()  # until a map has reached the planner, a goal each try: one accepted is in force
-
-    def goal_status():         # goals 0.015 m apart on a circle 0.30 m round the body: all in its danger area
-        angle = 0.05 * next(tries)
-        return planner.send_goal(2.0 + 0.3 * math.cos(angle), 0.3 + 0.3 * math.sin(angle)).status
-
+    goal_status = goals_in_danger(planner)
     ros_graph.spin_until(lambda: goal_status() == GoalStatus.REJECTED, 20.0, 'the map reaching the planner')
     planner.send_map(body, moving_xy=body)
     ros_graph.spin_until(lambda: goal_status() == GoalStatus.ACCEPTED, 20.0,
