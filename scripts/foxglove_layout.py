@@ -37,6 +37,9 @@ def three_d_panel():
                                                         flat_color='#ff3b30'),
         '/foql/local_map': fl.BaseRendererRosOccupancyGridTopicSettings(visible=True, color_mode='costmap',
                                                                           alpha=0.6, frame_locked=False),
+        '/foql/local_map/moving': fl.BaseRendererPointCloudTopicSettings(visible=True, point_size=5.0,
+                                                                         color_mode='flat', flat_color='#ff9500'),
+        '/sim/obstacles': fl.BaseRendererRosMarkerTopicSettings(visible=True),
         '/foql/path': fl.BaseRendererPosesTopicSettings(visible=True, type='line', line_width=0.03,
                                                         gradient=('#0a84ff', '#0a84ff')),
         '/foql/path_raw': fl.BaseRendererPosesTopicSettings(visible=True, type='line', line_width=0.015,
@@ -56,7 +59,8 @@ def three_d_panel():
                                                   control_mode='jointStates', joint_states_topic='/joint_states',
                                                   display_mode='visual', fallback_color='#c7c7cc'),
     }
-    return fl.ThreeDeePanel(title='map: scan, local map, paths, landmarks, particles, robot', config=fl.ThreeDeeConfig(
+    title = 'map: scan, local map and its moving returns, moving bodies, paths, landmarks, particles, robot'
+    return fl.ThreeDeePanel(title=title, config=fl.ThreeDeeConfig(
         fixed_frame='map', follow_tf='base_link', follow_mode='follow-position', topics=topics, layers=layers,
         camera_state=fl.ThreeDeeCameraState(perspective=False, distance=6.0, phi=0.0, theta_offset=0.0)))
 

@@ -34,7 +34,8 @@ GRAPH_TOPICS = {
     '/scan', '/odom', '/joint_states', '/clock', '/sim/ground_truth', '/sim/status', '/robot_description',
     '/slam/pose', '/slam/landmarks', '/slam/landmark_markers', '/slam/particles', '/slam/map_to_odom',
     '/foql/alert', '/foql/local_map', '/foql/monitor/checked', '/foql/goal', '/foql/goal_status', '/foql/path',
-    '/foql/stats', '/cmd_vel_nav', '/fpi/error', '/cmd_vel', '/safety_stop/state', '/goal_pose'}
+    '/foql/stats', '/cmd_vel_nav', '/fpi/error', '/cmd_vel', '/safety_stop/state', '/goal_pose',
+    '/foql/local_map/moving', '/foql/yield', '/sim/obstacles'}
 """README's node graph: every topic a node publishes (and bringup's /goal_pose)."""
 BACKLOG = 64
 STALL_S = 8.0
