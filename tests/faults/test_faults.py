@@ -60,29 +60,35 @@ def test_bad_goals_and_bad_parameters_mid_avoidance_change_nothing(mission, ros_
 
 def test_a_valid_new_goal_mid_avoidance_in_frame_odom_is_followed_by_every_node(mission, ros_graph):
     from geometry_msgs.msg import PoseStamped
-    corrections = ros_graph.subscribe('/slam/map_to_odom', PoseStamped)
+    # As fast as possible a correction comes every few ms of wall time: a reader keeping the last 10 lost
+    # those that came while the probe read logs, the one the planner used among them.
+    corrections = ros_graph.subscribe('/slam/map_to_odom', PoseStamped, qos=10_000)
     run = mission('--until-goal', '--seed', '2')
     run.wait_for_avoidance()
     ros_graph.spin_until(lambda: corrections, 30.0, "FastSLAM's map->odom correction")
+    avoiding_from = len(corrections) - 1
     accepted, no_correction = 'accepted; the plan for the previous goal is cancelled', 'no /slam/map_to_odom yet'
     for _attempt in range(5):
         # Under load the planner may not have FastSLAM's correction yet although this probe has: it then
         # rejects the goal, rightly, and the goal is sent again.
-        in_force_when_sent, refused = len(corrections) - 1, run.log().count(no_correction)
+        refused = run.log().count(no_correction)
         run.send_goal(2.2, 0.3, 'odom')  # turned into map by the planner once, with FastSLAM's correction
         ros_graph.spin_until(lambda: accepted in run.log() or run.log().count(no_correction) > refused, 30.0,
                              'the planner deciding on the goal in odom')
         if accepted in run.log():
             break
-    # The planner used one of the corrections published about when the goal was on its way: its newest
-    # may be older than this probe's (one run missed by 6.7 mm with the probe's window alone) or reach the
-    # probe only after the acceptance was logged, so ten (1 s of scans) either side count.
-    window = slice(max(0, in_force_when_sent - 10), len(corrections) + 10)
+    # The planner used one of FastSLAM's corrections from about when the goal was on its way: its newest
+    # may be older than this probe's, by more than a second on a loaded machine (fresh-clone runs missed the
+    # probe's newest alone by 6.7 mm, and ten corrections, 1 s, either side of it by 10.8 mm), or reach the
+    # probe only after the acceptance was logged. Any correction from the avoidance on counts, and the goal
+    # must not be the odom point taken as it is (map and odom were 0.03-0.17 m apart there in these runs).
+    window = slice(max(0, avoiding_from - 10), len(corrections) + 10)
     code, summary = run.finish()
     candidates = [map_point(c.pose, (2.2, 0.3)) for c in corrections[window]]
     assert_safe_arrival(code, summary, run.log())
     goal = summary['goal']
     assert min(math.dist(goal, c) for c in candidates) < 0.005, (goal, candidates)
+    assert math.dist(goal, (2.2, 0.3)) > 0.001, goal
     assert math.dist(goal, (2.0, 0.0)) > 0.1
     shown = f'({goal[0]:.2f}, {goal[1]:.2f})'
     assert f'goal {shown} in force' in run.node_log('obstacle_monitor')
