@@ -472,6 +472,13 @@ class LocalMap:
             moved[np.flatnonzero(moved)[near_old]] = False
         return points[moved]
 
+    def moved_in_window(self, within_scans, apart_m=0.0) -> np.ndarray:
+        """moved_in_points over the whole window: a circle round its centre that holds every cell."""
+        rows, cols = self.shape
+        half = 0.5 * self.config.resolution_m * np.array([cols, rows], dtype=float)
+        return self.moved_in_points(np.asarray(self.origin_xy, dtype=float) + half,
+                                    float(np.hypot(*half)) + self.config.resolution_m, within_scans, apart_m)
+
     def hit_by_latest_scan(self, points_xy) -> np.ndarray:
         """For each of points_xy (the map's own returns): did the latest scan hit its cell (the surface seen
         now, not a cell left in the shadow of what moved on)?"""

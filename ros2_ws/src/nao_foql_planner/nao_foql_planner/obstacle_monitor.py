@@ -216,11 +216,7 @@ class ObstacleMonitor:
         """The moving returns anywhere in the map's window, by update's rule (moved_in_scans, moving_apart_m):
         the planner leaves them out of its goal checks, as update leaves them out of alerts (a person walking
         past the goal does not put it in a danger area for good)."""
-        rows, cols = self.map.shape
-        half = 0.5 * self.map.resolution_m * np.array([cols, rows], dtype=float)
-        return self.map.moved_in_points(np.asarray(self.map.origin_xy, dtype=float) + half,
-                                        float(np.hypot(*half)) + self.map.resolution_m,
-                                        self.config.moved_in_scans, self.config.moving_apart_m)
+        return self.map.moved_in_window(self.config.moved_in_scans, self.config.moving_apart_m)
 
     def _path_reach(self, robot_xy):
         """How far from the robot the rest of the path's clearance reaches (0 without a path)."""
