@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import yaml
 from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
-from nao_foql_msgs.msg import GoalStatus, LearningStats, ObstacleAlert, TrackingError
+from nao_foql_msgs.msg import GoalStatus, LearningStats, ObstacleAlert, TrackingError, Yield
 from nao_foql_msgs.srv import PlanPath
 from nav_msgs.msg import OccupancyGrid, Path
 from nao_foql_planner.smoothing import path_clearance, path_length
@@ -354,6 +354,32 @@ def test_no_progress_ends_the_mission_as_unreachable(ros_graph):
     ros_graph.spin_until(lambda: planner.statuses[-1].status == GoalStatus.UNREACHABLE, 20.0, 'UNREACHABLE')
     ros_graph.node.destroy_timer(timer)
     assert 'no progress along the route' in planner.statuses[-1].reason
+
+
+@pytest.mark.parametrize('yielding, reason, ends_with', [
+    (True, 'a body in the way', 'of standing for moving bodies'),
+    (False, "walking out of a moving body's way", 'of standing for moving bodies'),
+    (False, '', 'no progress along the route')])     # "walk on": the robot walks, so the time is walking
+def test_standing_for_moving_bodies_is_not_walking_time_but_has_a_budget(ros_graph, yielding, reason, ends_with):
+    planner = Planner(ros_graph, 'progress_timeout_s:=1.5', 'yield_timeout_s:=4.0')
+    yields = ros_graph.node.create_publisher(Yield, '/foql/yield', 10)
+    ros_graph.spin_until(lambda: yields.get_subscription_count() > 0, 30.0, 'the planner on /foql/yield')
+    planner.send_goal(2.0, 0.0)
+    accepted = ros_graph.node.get_clock().now()
+
+    def tick():                                   # a robot that stands, told to by the monitor
+        planner.send_pose(0.0, 0.0)
+        msg = Yield(yielding=yielding, points_in_way=12, closest_m=0.6, reason=reason)
+        msg.header.frame_id = 'map'
+        msg.header.stamp = ros_graph.node.get_clock().now().to_msg()
+        yields.publish(msg)
+    timer = ros_graph.node.create_timer(0.1, tick)
+    ros_graph.spin_until(lambda: planner.statuses[-1].status == GoalStatus.UNREACHABLE, 30.0, 'UNREACHABLE')
+    ros_graph.node.destroy_timer(timer)
+    given_up = (ros_graph.node.get_clock().now() - accepted).nanoseconds * 1e-9
+    assert ends_with in planner.statuses[-1].reason
+    if ends_with != 'no progress along the route':
+        assert given_up > 4.0                     # not at the 1.5 s walking budget
 
 
 def test_a_robot_the_controller_says_is_at_the_goal_is_not_given_up(ros_graph):

@@ -16,6 +16,7 @@ foql_planner:
     # area this long, or the robot makes no progress.
     goal_blocked_timeout_s: 3.0
     progress_timeout_s: 40.0          # walking time (planning excluded) without progress along the route [s]
+    yield_timeout_s: 120.0            # time standing for moving bodies (/foql/yield) without progress; not walking time [s]
     progress_min_improvement_m: 0.1
     max_plans_without_progress: 20    # plans in a row while the straight-line distance to the goal never drops
     # Checkerboard model and learners (defaults from the paper).

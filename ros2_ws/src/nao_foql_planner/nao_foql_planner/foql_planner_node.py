@@ -28,7 +28,9 @@ meanwhile, and the monitor raises its alert again: someone standing in the only
 gap may move on), when the learner finds no safe path in
 LEARNER_ATTEMPTS tries, or when the robot makes no progress (progress.py). A
 robot that the controller says is at the goal (/fpi/error goal_reached, for the
-goal in force) owes no progress.
+goal in force) owes no progress; one that the monitor tells to stand for
+something moving (/foql/yield, from any publisher: the controller stands for
+any) owes none either, within a budget of its own (yield_timeout_s).
 """
 import collections
 import itertools
@@ -40,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
-from nao_foql_msgs.msg import GoalStatus, LandmarkArray, LearningStats, ObstacleAlert, TrackingError
+from nao_foql_msgs.msg import GoalStatus, LandmarkArray, LearningStats, ObstacleAlert, TrackingError, Yield
 from nao_foql_msgs.srv import PlanPath
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
@@ -62,6 +64,7 @@ LEARNER_ATTEMPTS = 3        # seeds tried before a learner failure ends the miss
 MOVING_RETURNS_KEPT = 4      # clouds kept for their maps (one is published right before each map)
 PENDING_MAP_WAIT_S = 0.2     # wall time a map waits for its moving returns (published right before it)
 WATCH_PERIOD_S = 0.5        # progress and blocked-goal checks
+YIELD_HOLD_S = 0.25          # a yield stands the robot this long (the controller's rule, fpi_controller_node)
 OCCUPIED = 100
 CELL_EDGE_TOLERANCE = 1e-4   # of a cell: 2.5 um at 0.025 m, beyond float32's 0.5 um at 5 m
 
@@ -133,6 +136,9 @@ SPECS = [
                     'way may move) [s]', runtime=True, low=0.0, high=600.0),
     parameters.Spec('progress_timeout_s', 40.0, 'walking time without progress along the route after which '
                     'the goal is unreachable [s]', runtime=True, low=1.0, high=3600.0),
+    parameters.Spec('yield_timeout_s', 120.0, 'time standing for moving bodies (/foql/yield) without progress '
+                    'along the route after which the goal is unreachable; that time is not walking time [s]',
+                    runtime=True, low=1.0, high=3600.0),
     parameters.Spec('progress_min_improvement_m', 0.1, 'a drop of the distance to the goal by this much is '
                     'progress [m]', runtime=True, low=0.001, high=10.0),
     parameters.Spec('max_plans_without_progress', 20, 'plans in a row without getting closer to the goal after '
@@ -196,7 +202,8 @@ class Settings:
                                    duplicate_tolerance_m=values['goal_duplicate_tolerance_m']),
                    progress=ProgressRules(min_improvement_m=values['progress_min_improvement_m'],
                                           timeout_s=values['progress_timeout_s'],
-                                          max_plans=values['max_plans_without_progress']))
+                                          max_plans=values['max_plans_without_progress'],
+                                          yield_timeout_s=values['yield_timeout_s']))
 
 
 class FoqlPlannerNode(Node):
@@ -238,6 +245,7 @@ class FoqlPlannerNode(Node):
         self.create_subscription(PointCloud2, '/foql/local_map/moving', self.on_moving_returns, LATCHED)
         self.create_subscription(LandmarkArray, '/slam/landmarks', self.on_landmarks, 10)
         self.create_subscription(TrackingError, '/fpi/error', self.on_tracking, 10)
+        self.create_subscription(Yield, '/foql/yield', self.on_yield, 10)
         self.create_service(PlanPath, '/foql/plan', self.on_plan_request)
         self.create_timer(WATCH_PERIOD_S, self.watch_goal)
         began = time.perf_counter()
@@ -271,6 +279,12 @@ class FoqlPlannerNode(Node):
         if msg.goal_reached and self.progress is not None and self.unreachable is None \
                 and same_goal((msg.goal.x, msg.goal.y), self.goal, self.settings.goals):
             self.progress.at_goal(self.now_s())
+
+    def on_yield(self, msg):
+        """Told to stand for something moving, or to walk out of its way (a reason with no yield): that time is
+        counted apart from walking (progress.py)."""
+        if (msg.yielding or msg.reason) and self.progress is not None and self.unreachable is None:
+            self.progress.yield_heard(self.now_s(), YIELD_HOLD_S)
 
     def on_map_to_odom(self, msg):
         pose = msg.pose
