@@ -650,6 +650,46 @@ def test_a_body_coming_into_view_out_of_space_never_seen_is_moving_at_once():
     assert counts[0] == 0 and min(counts[1:]) >= 3 and counts[-1] >= 5, counts
 
 
+def box_ranges(laser_xy, low, high, behind=3.0):
+    """667-beam scan (yaw 0) of one axis-aligned box from corner low to corner high; beams that miss it read
+    `behind`."""
+    angles = ANGLE_MIN + INCREMENT * np.arange(BEAMS)
+    directions = np.column_stack([np.cos(angles), np.sin(angles)])
+    with np.errstate(divide='ignore', invalid='ignore'):
+        to_low = (np.asarray(low, dtype=float) - laser_xy) / directions
+        to_high = (np.asarray(high, dtype=float) - laser_xy) / directions
+    entry = np.nanmax(np.minimum(to_low, to_high), axis=1)
+    leave = np.nanmin(np.maximum(to_low, to_high), axis=1)
+    return np.where((leave >= entry) & (entry > 0), entry, behind)
+
+
+@pytest.mark.parametrize('speed, direction', [(0.35, 1.0), (0.35, -1.0), (0.25, 1.0)])
+def test_a_box_sliding_along_its_face_across_seen_free_space_is_moving_over_all_of_it(speed, direction):
+    """Found tracing a mission (patrol, a goal 0.2 m beside the box's lane): the cells of the box's face toward
+    the robot were not moved in, because behind each (1.5 cells along the beam) lay the box's own cells, hit
+    a moment earlier by its leading side; they counted as the room in the planner's goal checks (and in the
+    monitor's alerts). Before the fix 34-41 of the returns one scan hit were not moving, at the worst scan.
+
+    Cells the box leaves in its own shadow (unseen since it hit them) stay occupied, and once their arrival is
+    moved_in_scans old they count as the room until seen again (the slower box: up to 147 of them at once,
+    in its shadow): the map cannot tell them from a surface that stood there unseen."""
+    from nao_foql_planner.obstacle_monitor import MonitorConfig
+    config = MonitorConfig()
+    local_map = LocalMap()
+    for _ in range(40):
+        scan(local_map, np.full(BEAMS, 3.0))             # the floor ahead seen free
+    not_moving = []
+    for step in range(60):                               # a 0.5 m box 0.94 m ahead, scans at 10 Hz
+        centre_y = direction * (-1.5 + 0.1 * speed * step)
+        scan(local_map, box_ranges((0.0, 0.0), (0.94, centre_y - 0.25), (1.44, centre_y + 0.25)))
+        surface = local_map.occupied_points((0.9, 0.0), 2.0)
+        surface = surface[local_map.hit_by_latest_scan(surface)]
+        moved = local_map.moved_in_points((0.9, 0.0), 2.0, config.moved_in_scans, config.moving_apart_m)
+        not_moving.append(len(surface) - len(moved[local_map.hit_by_latest_scan(moved)]))
+        assert len(surface) >= 10
+    assert max(not_moving) == 0, not_moving
+
+
 @pytest.mark.parametrize('scans_after, moved', [(29, True), (30, False)])
 def test_something_that_stops_leaves_the_moved_in_set_after_the_scans_asked_for(scans_after, moved):
     local_map = LocalMap()
