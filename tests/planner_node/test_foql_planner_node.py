@@ -253,6 +253,28 @@ def test_a_goal_beside_a_moving_body_is_accepted_and_beside_a_static_one_rejecte
     ros_graph.spin_until(lambda: goal_status() == GoalStatus.REJECTED, 20.0, 'the standing half in the danger area')
 
 
+def test_a_second_publisher_of_moving_returns_makes_the_goal_checks_count_every_cell(planner, ros_graph):
+    """rclpy does not say who sent a cloud, so a second publisher on /foql/local_map/moving (echoing the map's
+    stamps) could take obstacles out of the goal checks: with two, every occupied cell counts again."""
+    import rclpy
+    body = pole_outline(2.0, 0.3, radius=0.02)
+    timer = ros_graph.node.create_timer(0.2, lambda: planner.send_map(body, moving_xy=body))   # the monitor
+    goal_status = goals_in_danger(planner)
+    try:
+        ros_graph.spin_until(lambda: goal_status() == GoalStatus.ACCEPTED, 20.0, 'the map and its moving returns')
+        rogue = rclpy.create_node('rogue_cloud', context=ros_graph.context)
+        rogue.create_publisher(PointCloud2, '/foql/local_map/moving', LATCHED)
+        try:
+            ros_graph.spin_until(lambda: goal_status() == GoalStatus.REJECTED, 20.0, 'every cell counting')
+            assert planner.log_count('2 publishers on /foql/local_map/moving') > 0
+            assert '/rogue_cloud' in planner.process.log_tail(400)
+        finally:
+            rogue.destroy_node()
+        ros_graph.spin_until(lambda: goal_status() == GoalStatus.ACCEPTED, 20.0, 'the clouds trusted again')
+    finally:
+        ros_graph.node.destroy_timer(timer)
+
+
 def test_a_body_walking_past_the_goal_does_not_end_the_mission(ros_graph):
     """goal_blocked_timeout_s counts only what stands there: a moving body beside the goal for longer is waited
     for; once it stands (the monitor says it is no longer moving), the timeout runs."""

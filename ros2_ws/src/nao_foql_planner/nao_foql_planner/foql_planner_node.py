@@ -323,9 +323,18 @@ class FoqlPlannerNode(Node):
         """The goal checks' obstacle points from now on: grid's occupied cells, those holding one of its own
         moving returns (the cloud of its stamp) left out. A grid whose cloud has not come when the next grid
         does, or after PENDING_MAP_WAIT_S (watch_goal), counts all its cells: a monitor that publishes none, or
-        a cloud lost, makes the checks stricter and a little late, never looser."""
+        a cloud lost, makes the checks stricter and a little late, never looser. So does a second publisher
+        of clouds."""
         self.pending_map = None
-        self.map_points = occupied_cell_centres(grid, self.moving_returns.get(stamp_key(grid.header.stamp), ()))
+        moving = self.moving_returns.get(stamp_key(grid.header.stamp), ())
+        publishers = self.get_publishers_info_by_topic('/foql/local_map/moving')
+        if len(publishers) > 1:
+            names = ', '.join(sorted(f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in publishers))
+            self.get_logger().warn(f'{len(publishers)} publishers on /foql/local_map/moving ({names}): the goal '
+                                   f'checks count every occupied cell of /foql/local_map until one is left',
+                                   throttle_duration_sec=10.0)
+            moving = ()   # rclpy does not say who sent a cloud: one that is not the monitor's must not loosen them
+        self.map_points = occupied_cell_centres(grid, moving)
 
     def on_landmarks(self, msg):
         self.landmarks = np.array([[lm.position.x, lm.position.y] for lm in msg.landmarks]).reshape(-1, 2)
