@@ -663,16 +663,19 @@ def box_ranges(laser_xy, low, high, behind=3.0):
     return np.where((leave >= entry) & (entry > 0), entry, behind)
 
 
+@pytest.mark.xfail(strict=True, reason='known limit (docs/planner.md, "Moved in"): the fix, tried at 74981ed, made '
+                   "paper_with_walker's walker wholly moving and its contacts of the robot's own went from 2 runs "
+                   'of 20 to 10; it waits for a prediction that handles that walker')
 @pytest.mark.parametrize('speed, direction', [(0.35, 1.0), (0.35, -1.0), (0.25, 1.0)])
 def test_a_box_sliding_along_its_face_across_seen_free_space_is_moving_over_all_of_it(speed, direction):
     """Found tracing a mission (patrol, a goal 0.2 m beside the box's lane): the cells of the box's face toward
     the robot were not moved in, because behind each (1.5 cells along the beam) lay the box's own cells, hit
     a moment earlier by its leading side; they counted as the room in the planner's goal checks (and in the
-    monitor's alerts). Before the fix 34-41 of the returns one scan hit were not moving, at the worst scan.
+    monitor's alerts). 34-41 of the returns one scan hits are not moving, at the worst scan.
 
-    Cells the box leaves in its own shadow (unseen since it hit them) stay occupied, and once their arrival is
-    moved_in_scans old they count as the room until seen again (the slower box: up to 147 of them at once,
-    in its shadow): the map cannot tell them from a surface that stood there unseen."""
+    With the fix, cells the box leaves in its own shadow (unseen since it hit them) still stay occupied, and
+    once their arrival is moved_in_scans old they count as the room until seen again (the slower box: up to 147
+    of them at once, in its shadow): the map cannot tell them from a surface that stood there unseen."""
     from nao_foql_planner.obstacle_monitor import MonitorConfig
     config = MonitorConfig()
     local_map = LocalMap()
