@@ -280,6 +280,16 @@ class ObstacleMonitor:
                                      f'{config.yield_distance_m:g} m of the route (nearest {closest:.2f} m): '
                                      f'standing until they have passed')
 
+    def _predicted_clearances(self, bodies, robot_xy, goal_xy, t):
+        """(standing, walking on): the bodies' nearest predicted approach to the robot standing where it is, and
+        walking on along its route at walk_on_speed_m_s, over prediction_horizon_s from t."""
+        config = self.config
+        times = np.arange(0.0, config.prediction_horizon_s + PREDICTION_STEP_S / 2, PREDICTION_STEP_S)
+        standing = predicted_clearance(bodies, np.repeat(robot_xy[None, :], len(times), axis=0), times, t)
+        ahead = route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.walk_on_speed_m_s * times[-1])
+        walking = predicted_clearance(bodies, positions_along(ahead, config.walk_on_speed_m_s * times), times, t)
+        return standing, walking
+
     def _walk_out(self, robot_xy, goal_xy, in_way, t, was_walking_out):
         """A Yield that lets the robot walk on (yielding False; why, in its reason) when standing for in_way
         would leave it in a moving body's way: with every body seen now tracked with a velocity and one of them
@@ -293,12 +303,9 @@ class ObstacleMonitor:
         if (goal_xy is None or not bodies or any(body.velocity is None for body in bodies)
                 or all(math.hypot(*body.velocity) < config.min_body_speed_m_s for body in bodies)):
             return None
-        times = np.arange(0.0, config.prediction_horizon_s + PREDICTION_STEP_S / 2, PREDICTION_STEP_S)
-        standing = predicted_clearance(bodies, np.repeat(robot_xy[None, :], len(times), axis=0), times, t)
+        standing, walking = self._predicted_clearances(bodies, robot_xy, goal_xy, t)
         if standing >= config.stand_hit_m:
             return None
-        ahead = route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.walk_on_speed_m_s * times[-1])
-        walking = predicted_clearance(bodies, positions_along(ahead, config.walk_on_speed_m_s * times), times, t)
         gain = 0.0 if was_walking_out else config.walk_out_gain_m
         if walking < standing + gain:
             return None
@@ -312,19 +319,14 @@ class ObstacleMonitor:
         stand_hit_m of the robot walking on along its route, and standing keeps walk_out_gain_m more: a body
         coming from behind or beside onto the route. Else None. In paper_with_walker the walker came down from
         behind the robot's left onto its turning point on the course while the robot walked on there: "ahead"
-        (beyond the robot's foot on its route) never held it, and it walked into the robot."""
+        (beyond the robot's foot on its route) never held it, and the two collided."""
         config = self.config
         bodies = [body for body in self.bodies.bodies if body.last_seen == t and body.velocity is not None
                   and math.hypot(*body.velocity) >= config.min_body_speed_m_s]
         if goal_xy is None or not bodies:
             return None
-        times = np.arange(0.0, config.prediction_horizon_s + PREDICTION_STEP_S / 2, PREDICTION_STEP_S)
-        ahead = route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.walk_on_speed_m_s * times[-1])
-        walking = predicted_clearance(bodies, positions_along(ahead, config.walk_on_speed_m_s * times), times, t)
-        if walking >= config.stand_hit_m:
-            return None
-        standing = predicted_clearance(bodies, np.repeat(robot_xy[None, :], len(times), axis=0), times, t)
-        if standing < walking + config.walk_out_gain_m:
+        standing, walking = self._predicted_clearances(bodies, robot_xy, goal_xy, t)
+        if walking >= config.stand_hit_m or standing < walking + config.walk_out_gain_m:
             return None
         returns = np.vstack([body.points for body in bodies])
         return Yield(len(returns), float(np.hypot(*(returns - robot_xy).T).min()),
