@@ -494,40 +494,6 @@ def test_once_walking_out_the_robot_walks_on_while_that_keeps_no_less_than_stand
     assert walk_body(robot, *LANE, scans=2, first=3)[-1][1] is None
 
 
-FROM_BEHIND = ((-0.5, 0.6), (0.2, -0.1))    # behind the robot's left, coming onto the way ahead of it
-
-
-def test_a_body_from_behind_predicted_to_meet_the_robot_walking_on_is_stood_for():
-    """paper_with_walker: the walker came down from behind the robot's left onto the course where the robot
-    walked; nothing was "ahead", so nothing made it yield, and the walker walked into it."""
-    assert walking_clearance(*FROM_BEHIND, 0.3) < CONFIG.stand_hit_m                      # walking on meets it
-    assert walking_clearance(*FROM_BEHIND, 0.3, speed=0.0) >= (walking_clearance(*FROM_BEHIND, 0.3)
-                                                                + CONFIG.walk_out_gain_m)  # standing keeps clear
-    robot = lane_robot()
-    decisions = walk_body(robot, *FROM_BEHIND)
-    # nothing ahead: no yield until its velocity is known (the 4th scan), then a stand for what it will do
-    assert [yielding is not None for yielding, _ in decisions] == [False] * 3 + [True] * 3
-    assert all('predicted' in yielding.reason and yielding.yielding and out is None
-               for yielding, out in decisions[3:])
-
-
-@pytest.mark.parametrize('start, velocity', [
-    ((-0.4, 0.5), (0.25, 0.0)),         # overtaking 0.5 m beside the way: never meets the robot
-    ((-0.3, 0.3), (0.15, -0.15)),       # through where the robot stands: standing is no safer, it walks on
-    ((-0.4, 0.5), (-0.25, 0.1)),        # walking away
-])
-def test_a_body_from_behind_that_walking_on_does_not_meet_or_standing_does_is_not_stood_for(start, velocity):
-    robot = lane_robot()
-    assert all(yielding is None for yielding, _ in walk_body(robot, start, velocity))
-
-
-@pytest.mark.parametrize('margin, yields', [(-1e-9, True), (1e-9, False)])
-def test_standing_for_a_body_from_behind_must_keep_walk_out_gain_m_more(margin, yields):
-    gain = walking_clearance(*FROM_BEHIND, 0.3, speed=0.0) - walking_clearance(*FROM_BEHIND, 0.3)
-    robot = lane_robot(walk_out_gain_m=gain + margin)
-    assert (walk_body(robot, *FROM_BEHIND, scans=4)[-1][0] is not None) == yields
-
-
 def test_the_moving_returns_of_the_whole_window_are_found_beyond_the_monitor_s_reach():
     """The planner's goal checks leave these out: a body walking past a goal 3 m away is no obstacle there."""
     robot = Robot()

@@ -43,9 +43,7 @@ apart in walking and following: they neither trigger, nor invalidate the path,
 nor go into an alert; in the way ahead they make the robot yield (stand, no
 alert) until the way has been clear of them for yield_release_s, unless
 standing would leave the robot in a tracked body's way and walking on gets it
-out (_walk_out); a tracked body predicted to meet the robot walking on, from
-behind or beside, makes it yield too when standing keeps clear of it
-(_meeting). A plan round where a person is now leads into where they will
+out (_walk_out). A plan round where a person is now leads into where they will
 be (docs/planner.md).
 A new goal resets everything to walking and forgets which cells were known,
 so no state left from the old goal can blind the monitor.
@@ -280,16 +278,6 @@ class ObstacleMonitor:
                                      f'{config.yield_distance_m:g} m of the route (nearest {closest:.2f} m): '
                                      f'standing until they have passed')
 
-    def _predicted_clearances(self, bodies, robot_xy, goal_xy, t):
-        """(standing, walking on): the bodies' nearest predicted approach to the robot standing where it is, and
-        walking on along its route at walk_on_speed_m_s, over prediction_horizon_s from t."""
-        config = self.config
-        times = np.arange(0.0, config.prediction_horizon_s + PREDICTION_STEP_S / 2, PREDICTION_STEP_S)
-        standing = predicted_clearance(bodies, np.repeat(robot_xy[None, :], len(times), axis=0), times, t)
-        ahead = route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.walk_on_speed_m_s * times[-1])
-        walking = predicted_clearance(bodies, positions_along(ahead, config.walk_on_speed_m_s * times), times, t)
-        return standing, walking
-
     def _walk_out(self, robot_xy, goal_xy, in_way, t, was_walking_out):
         """A Yield that lets the robot walk on (yielding False; why, in its reason) when standing for in_way
         would leave it in a moving body's way: with every body seen now tracked with a velocity and one of them
@@ -303,35 +291,18 @@ class ObstacleMonitor:
         if (goal_xy is None or not bodies or any(body.velocity is None for body in bodies)
                 or all(math.hypot(*body.velocity) < config.min_body_speed_m_s for body in bodies)):
             return None
-        standing, walking = self._predicted_clearances(bodies, robot_xy, goal_xy, t)
+        times = np.arange(0.0, config.prediction_horizon_s + PREDICTION_STEP_S / 2, PREDICTION_STEP_S)
+        standing = predicted_clearance(bodies, np.repeat(robot_xy[None, :], len(times), axis=0), times, t)
         if standing >= config.stand_hit_m:
             return None
+        ahead = route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.walk_on_speed_m_s * times[-1])
+        walking = predicted_clearance(bodies, positions_along(ahead, config.walk_on_speed_m_s * times), times, t)
         gain = 0.0 if was_walking_out else config.walk_out_gain_m
         if walking < standing + gain:
             return None
         return Yield(in_way.points_in_way, in_way.closest_m,
                      f'walking out of a moving body\'s way: standing, it is predicted {standing:.2f} m from the '
                      f'robot (stand_hit_m = {config.stand_hit_m:g} m), walking on {walking:.2f} m', yielding=False)
-
-    def _meeting(self, robot_xy, goal_xy, t):
-        """A Yield when nothing moving is in the way ahead (_yield) but a tracked body, moving
-        (min_body_speed_m_s), carried along at constant velocity over prediction_horizon_s, comes within
-        stand_hit_m of the robot walking on along its route, and standing keeps walk_out_gain_m more: a body
-        coming from behind or beside onto the route. Else None. In paper_with_walker the walker came down from
-        behind the robot's left onto its turning point on the course while the robot walked on there: "ahead"
-        (beyond the robot's foot on its route) never held it, and the two collided."""
-        config = self.config
-        bodies = [body for body in self.bodies.bodies if body.last_seen == t and body.velocity is not None
-                  and math.hypot(*body.velocity) >= config.min_body_speed_m_s]
-        if goal_xy is None or not bodies:
-            return None
-        standing, walking = self._predicted_clearances(bodies, robot_xy, goal_xy, t)
-        if walking >= config.stand_hit_m or standing < walking + config.walk_out_gain_m:
-            return None
-        returns = np.vstack([body.points for body in bodies])
-        return Yield(len(returns), float(np.hypot(*(returns - robot_xy).T).min()),
-                     f'a moving body is predicted {walking:.2f} m from the robot walking on (stand_hit_m = '
-                     f'{config.stand_hit_m:g} m), {standing:.2f} m standing: standing until it has passed')
 
     def update(self, pose, goal_xy, t):
         """An Alert if the map (already updated with the scan taken at t) must trigger at pose (x, y, yaw).
@@ -361,10 +332,7 @@ class ObstacleMonitor:
         moving = self.map.moved_in_points(robot_xy, reach, config.moved_in_scans, config.moving_apart_m)
         self.bodies.update(moving[self.map.hit_by_latest_scan(moving)], t)
         in_way = self._yield(robot_xy, goal_xy, moving, t)
-        if in_way is None:
-            in_way = self._meeting(robot_xy, goal_xy, t)
-        else:
-            self.walking_out = self._walk_out(robot_xy, goal_xy, in_way, t, was_walking_out)
+        self.walking_out = None if in_way is None else self._walk_out(robot_xy, goal_xy, in_way, t, was_walking_out)
         if self.walking_out is not None:
             in_way = self._in_way = None    # out of the way now, not after yield_release_s
         if in_way is not None:
