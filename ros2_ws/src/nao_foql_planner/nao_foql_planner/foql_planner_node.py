@@ -57,6 +57,7 @@ from nao_foql_planner.planning import EXACT, PLANNERS, plan
 from nao_foql_planner.point_clouds import cloud_xy
 from nao_foql_planner.qos import GOAL_STATUS_QOS, LATCHED
 from nao_foql_planner.progress import ProgressRules, ProgressWatch, route_remaining
+from nao_foql_planner.publishers import publisher_names
 from nao_foql_planner.ros_main import run_node
 from nao_foql_planner.smoothing import smooth_path
 
@@ -327,12 +328,11 @@ class FoqlPlannerNode(Node):
         of clouds."""
         self.pending_map = None
         moving = self.moving_returns.get(stamp_key(grid.header.stamp), ())
-        publishers = self.get_publishers_info_by_topic('/foql/local_map/moving')
-        if len(publishers) > 1:
-            names = ', '.join(sorted(f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in publishers))
-            self.get_logger().warn(f'{len(publishers)} publishers on /foql/local_map/moving ({names}): the goal '
-                                   f'checks count every occupied cell of /foql/local_map until one is left',
-                                   throttle_duration_sec=10.0)
+        if self.count_publishers('/foql/local_map/moving') > 1:   # names asked for only then: maps come at a few Hz
+            publishers = self.get_publishers_info_by_topic('/foql/local_map/moving')
+            self.get_logger().warn(f'{len(publishers)} publishers on /foql/local_map/moving '
+                                   f'({publisher_names(publishers)}): the goal checks count every occupied cell of '
+                                   f'/foql/local_map until one is left', throttle_duration_sec=10.0)
             moving = ()   # rclpy does not say who sent a cloud: one that is not the monitor's must not loosen them
         self.map_points = occupied_cell_centres(grid, moving)
 

@@ -45,6 +45,7 @@ from nao_foql_planner import parameters
 from nao_foql_planner.local_map import LocalMap, LocalMapConfig
 from nao_foql_planner.obstacle_monitor import MonitorConfig, ObstacleMonitor
 from nao_foql_planner.point_clouds import xy_cloud
+from nao_foql_planner.publishers import publisher_names
 from nao_foql_planner.qos import GOAL_STATUS_QOS, LATCHED
 from nao_foql_planner.ros_main import run_node
 
@@ -211,10 +212,9 @@ class ObstacleMonitorNode(Node):
                 self.unnamed_checks += 1  # name them once the graph knows their nodes (or after a few checks)
                 return
             self.unnamed_checks = 0
-            names = ', '.join(sorted(f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in publishers))
-            self.get_logger().warn(f'{len(publishers)} publishers on /scan ({names}): scans out of order are '
-                                   f'dropped, but a second source of returns makes the map and the alerts '
-                                   f'unreliable', throttle_duration_sec=10.0)
+            self.get_logger().warn(f'{len(publishers)} publishers on /scan ({publisher_names(publishers)}): scans '
+                                   f'out of order are dropped, but a second source of returns makes the map and '
+                                   f'the alerts unreliable', throttle_duration_sec=10.0)
 
     # --- goal and plan --------------------------------------------------------------------------------
     def on_goal(self, msg):
