@@ -258,8 +258,13 @@ def test_scans_are_stamped_when_the_robot_took_them_not_when_they_arrived(start)
         original = fake.nao.laser_value
 
         def laser_value():
-            sampled.append(time.monotonic())
-            return original()
+            # The middle of the fake's service: it raycasts 667 beams after it samples the pose, 30 ms on a
+            # loaded CI machine, which a NAO (ALMemory hands back a stored scan) does not; that time is on the
+            # reply's leg, so it moved every stamp 0.03 s from the start of the call.
+            started = time.monotonic()
+            rows = original()
+            sampled.append((started + time.monotonic()) / 2.0)
+            return rows
 
         fake.nao.laser_value = laser_value
         wait_for(lambda: recorder.count('scan') >= 6, what='scans')

@@ -61,10 +61,14 @@ def test_laser_sees_the_first_obstacle_at_the_right_range_and_bearing(ros_graph)
     seen = np.isfinite(ranges) & np.isfinite(expected)
     assert seen.sum() > 10
     np.testing.assert_allclose(ranges[seen], expected[seen], atol=0.05)
-    nearest = np.argmin(np.where(np.isfinite(ranges), ranges, np.inf))
     cylinder = scenario.obstacles[0]
-    assert ranges[nearest] == pytest.approx(math.hypot(cylinder.x, cylinder.y) - cylinder.radius, abs=0.03)
-    assert angles[nearest] == pytest.approx(math.atan2(cylinder.y, cylinder.x), abs=math.radians(3))
+    centre_distance = math.hypot(cylinder.x, cylinder.y)
+    assert ranges[np.isfinite(ranges)].min() == pytest.approx(centre_distance - cylinder.radius, abs=0.03)
+    # The cylinder's bearing is the middle of the beams it returns, not the nearest beam: near its closest point
+    # the range changes by millimetres over degrees, so 0.01 m of noise moved the nearest beam 3.3 degrees off
+    # in one CI run (4 % of scans beyond 3 degrees); the middle of its 27 beams stays within 0.5 degrees.
+    on_cylinder = np.isfinite(ranges) & (ranges < centre_distance)
+    assert angles[on_cylinder].mean() == pytest.approx(math.atan2(cylinder.y, cylinder.x), abs=math.radians(1))
 
 
 def test_cmd_vel_moves_the_robot_odom_drifts_and_the_watchdog_stops_it(ros_graph):

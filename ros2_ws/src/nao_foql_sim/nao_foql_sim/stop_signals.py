@@ -17,18 +17,29 @@ SPIN_PERIOD_S, notices it, stops and joins its own threads, destroys the
 node while nothing else uses it (rmw_fastrtps destroys a context's
 participant with its last node, and the participant removes its segments;
 rclpy.shutdown alone does not), shuts rclpy down and returns 0.
+
+A stop that takes longer than STUCK_STOP_REPORT_S prints every thread's
+Python stack to stderr (faulthandler), before bringup's SIGKILL at 8 s: once
+in CI nao_sim did not exit within 8 s of SIGINT and left no line to say where
+it was.
 """
+import faulthandler
 import signal
 
 SPIN_PERIOD_S = 0.1
 """The longest a stop signal waits to be noticed."""
 
+STUCK_STOP_REPORT_S = 5.0
+"""After a stop signal, how long the node may take down its threads and its participant before it prints where
+each thread is (bringup kills a node 8 s after SIGINT)."""
+
 
 class StopSignals:
     """Records the first SIGINT or SIGTERM; install before rclpy.init(signal_handler_options=NO)."""
 
-    def __init__(self):
+    def __init__(self, stuck_stop_report_s: float = STUCK_STOP_REPORT_S):
         self.received = None
+        self._stuck_stop_report_s = stuck_stop_report_s
         for number in (signal.SIGINT, signal.SIGTERM):
             signal.signal(number, self._record)
 
@@ -39,3 +50,5 @@ class StopSignals:
         """Spin executor until a stop signal arrives or keep_going() is false; callback errors propagate."""
         while self.received is None and keep_going():
             executor.spin_once(timeout_sec=SPIN_PERIOD_S)
+        if self.received is not None:
+            faulthandler.dump_traceback_later(self._stuck_stop_report_s)
