@@ -193,6 +193,10 @@ def test_a_second_yield_publisher_saying_walk_with_newer_stamps_cannot_release_t
     controller.send_goal(2.0, 0.0)
     controller.wait_for_command(forward, 'a forward command')
     saying = {'monitor': True}
+    # Each pose goes out after the verdicts on its scan, as the monitor checks a scan before the controller
+    # uses its pose: with poses on their own timer, a test process stalled past the 0.25 s hold (a loaded CI
+    # machine) could deliver a fresh pose before the monitor's next yield.
+    ros_graph.node.destroy_timer(controller.pose_timer)
 
     def verdicts():
         now = controller.now()
@@ -203,7 +207,8 @@ def test_a_second_yield_publisher_saying_walk_with_newer_stamps_cannot_release_t
         msg = Yield(yielding=False)          # "walk", always the newest stamp
         msg.header.frame_id, msg.header.stamp = 'map', at(now.sec + now.nanosec * 1e-9 + 0.05)
         rogue.publish(msg)
-    timer = ros_graph.node.create_timer(0.1, verdicts)
+        controller.publish_pose(now)
+    timer = ros_graph.node.create_timer(0.05, verdicts)
     ros_graph.spin_until(lambda: '2 publishers on /foql/yield' in controller.log(), 10.0, 'the warning')
     assert controller.standing(count=20)
     saying['monitor'] = False                # the monitor's release: the robot walks on

@@ -16,6 +16,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 REPO = Path(__file__).resolve().parents[2]
 BRINGUP = REPO / 'scripts' / 'bringup.py'
+POSE_TIMEOUT_S = 0.5   # fpi_controller.yaml: pose_timeout, after which the controller commands zero
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
@@ -92,7 +93,12 @@ def assert_no_stop_while_avoiding(path):
 
     The first command (its /fpi/error), not the path's stamp (its alert's): the robot stands until the plan
     arrives, and in a fresh clone's run the first alert reached the planner 1.0 s (wall) late, before DDS had
-    matched the monitor's publisher with the planner: 4 s of standing at real-time factor 0."""
+    matched the monitor's publisher with the planner: 4 s of standing at real-time factor 0.
+
+    Footsteps in which the controller did not track for longer than its pose_timeout (0.5 s without a
+    /fpi/error) are left out: it stood for a late pose or an unchecked scan, which the controller's node tests
+    cover, not at a corner. On a loaded CI machine the monitor fell behind once and the robot stood 1.8 s
+    (sim) with no /fpi/error; at most a fifth of the footsteps may be left out, so the check cannot vanish."""
     from rosbags.highlevel import AnyReader
     with AnyReader([path]) as reader:
         wanted = [c for c in reader.connections if c.topic in ('/foql/path', '/sim/ground_truth', '/fpi/error')]
@@ -119,6 +125,13 @@ def assert_no_stop_while_avoiding(path):
     steps = np.hypot(*np.diff(poses[:, :2], axis=0).T)
     turns = np.abs(np.angle(np.exp(1j * np.diff(poses[:, 2]))))
     stood = (steps < 0.01) & (turns < 0.05)
+    tracked = np.array(sorted(tracking))
+    gaps = np.flatnonzero(np.diff(tracked) > POSE_TIMEOUT_S)
+    held = np.zeros(len(steps), bool)
+    for gap in gaps:   # footsteps [samples[k], samples[k + 1]] that overlap a stretch without tracking
+        held |= (samples[:-1] < tracked[gap + 1]) & (samples[1:] > tracked[gap])
+    assert held.sum() <= len(held) / 5, f'the controller did not track in {held.sum()} of {len(held)} footsteps'
+    stood &= ~held
     assert not stood.any(), (f'the robot stood still while avoiding, at {samples[1:][stood].round(1).tolist()} s: '
                              f'steps {np.round(steps, 3).tolist()}, turns {np.round(turns, 3).tolist()}')
 
