@@ -347,7 +347,8 @@ def test_the_way_ahead_follows_the_path_round_its_corner():
     assert robot.monitor.yielding is None
 
 
-@pytest.mark.parametrize('points', [[[-0.2, 0.0]] * 5, [[0.0, 0.3]] * 5, [[0.5, 0.2]] * 4])
+@pytest.mark.parametrize('points', [[[-CONFIG.stand_hit_m, 0.0]] * 5, [[0.0, CONFIG.stand_hit_m]] * 5,
+                                    [[0.5, 0.2]] * 4])
 def test_moving_returns_behind_beside_or_too_few_do_not_make_it_yield(points):
     robot = moving(points)
     assert robot.decide() is None and robot.monitor.yielding is None
@@ -402,6 +403,31 @@ def test_a_body_coming_closer_within_approach_corridor_makes_the_robot_yield(bef
     assert body_at(before, 1.0, robot) is None
     body_at(now, 1.0 + CONFIG.approach_window_s / 2, robot)    # too recent to compare with
     assert (body_at(now, 1.0 + CONFIG.approach_window_s, robot) is not None) == yields
+
+
+@pytest.mark.parametrize('where', [(-1.0, 0.0), (0.0, 1.0), (0.6, -0.8)])   # behind, beside, ahead-right
+@pytest.mark.parametrize('margin, yields', [(-1e-9, True), (0.0, False)])
+def test_a_moving_body_closer_than_stand_hit_m_from_any_side_makes_the_robot_stand(where, margin, yields):
+    direction = np.asarray(where) / np.hypot(*where)
+    robot = moving([direction * (CONFIG.stand_hit_m + margin)] * 2)   # fewer than yield_min_points
+    assert robot.decide() is None
+    assert (robot.monitor.yielding is not None) == yields
+    if yields:
+        assert robot.monitor.yielding.yielding and 'within 0.3 m of the robot' in robot.monitor.yielding.reason
+        assert robot.monitor.yielding.points_in_way == 2
+
+
+@pytest.mark.parametrize('after, yields', [(0.26, False), (0.27, True)])
+def test_a_body_too_near_is_carried_at_its_velocity_to_the_decision(after, yields):
+    """Last seen 0.38 m behind and closing at 0.3 m/s, out of view since: 0.302 m away 0.26 s later, 0.299 m
+    0.27 s later."""
+    robot = lane_robot()
+    walk_body(robot, (-0.5, 0.0), (0.3, 0.0), scans=5)            # velocity known; last seen at -0.38 m
+    assert robot.monitor.yielding is None
+    robot.map.points = np.empty((0, 2))
+    robot.map.moving = robot.map.reported = np.zeros(0, bool)
+    robot.decide(t=1.4 + after)
+    assert (robot.monitor.yielding is not None) == yields
 
 
 # --- walking out of a moving body's way instead of standing in it ------------------------------------------
@@ -480,6 +506,15 @@ def test_walking_on_must_keep_walk_out_gain_m_more_than_standing(margin, walks_o
     robot = lane_robot(walk_out_gain_m=gain + margin)
     decisions = walk_body(robot, *LANE, scans=4)
     assert (decisions[-1][1] is not None) == walks_out
+
+
+def test_walking_out_stops_once_the_body_is_closer_than_stand_hit_m():
+    robot = lane_robot()
+    decisions = walk_body(robot, *LANE, scans=12)    # it crosses toward the robot's centre at 0.15 m/s
+    distances = [math.hypot(LANE[0][0], LANE[0][1] + 0.15 * 0.1 * scan) for scan in range(12)]
+    assert [out is not None for _, out in decisions] == [False] * 3 + [d >= CONFIG.stand_hit_m
+                                                                       for d in distances[3:]]
+    assert decisions[-1][0].yielding and 'within 0.3 m of the robot' in decisions[-1][0].reason
 
 
 def test_once_walking_out_the_robot_walks_on_while_that_keeps_no_less_than_standing():

@@ -43,8 +43,9 @@ apart in walking and following: they neither trigger, nor invalidate the path,
 nor go into an alert; in the way ahead they make the robot yield (stand, no
 alert) until the way has been clear of them for yield_release_s, unless
 standing would leave the robot in a tracked body's way and walking on gets it
-out (_walk_out). A plan round where a person is now leads into where they will
-be (docs/planner.md).
+out (_walk_out). A tracked body closer than stand_hit_m to the robot, from any
+side, makes it stand, walking out included (_too_near). A plan round where a
+person is now leads into where they will be (docs/planner.md).
 A new goal resets everything to walking and forgets which cells were known,
 so no state left from the old goal can blind the monitor.
 """
@@ -87,7 +88,8 @@ class MonitorConfig:
     min_body_speed_m_s: float = 0.1  # slower bodies are not predicted (nor let the robot walk out of a yield)
     walk_on_speed_m_s: float = 0.12  # walking on, as predicted (the controller walks at up to 0.16 m/s) [m/s]
     stand_hit_m: float = 0.3         # standing is unsafe when a body's returns are predicted this near the
-                                     # robot's centre (its footprint, 0.15 m, and 0.15 m to spare) [m]
+                                     # robot's centre (its footprint, 0.15 m, and 0.15 m to spare), and the
+                                     # robot stands while one is this near now (_too_near) [m]
     walk_out_gain_m: float = 0.15    # ... and walking on is chosen when it keeps this much more than standing [m]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
     laser_y: float = 0.0
@@ -304,6 +306,25 @@ class ObstacleMonitor:
                      f'walking out of a moving body\'s way: standing, it is predicted {standing:.2f} m from the '
                      f'robot (stand_hit_m = {config.stand_hit_m:g} m), walking on {walking:.2f} m', yielding=False)
 
+    def _too_near(self, robot_xy, t):
+        """A Yield while a tracked moving body's returns, carried along at its velocity to t, lie closer than
+        stand_hit_m to the robot's centre, ahead, beside or behind it (else None). The robot then stands,
+        walking out included, until yield_release_s after the last scan that found one so near. Walking on
+        next to a body it had stood for, or into one that came from behind, the robot moved 0.05-0.14 m from
+        paper_with_walker's walker (centre to surface) in 5 of 10 recorded runs at 450556e (docs/planner.md)."""
+        config = self.config
+        near = [body.points + (t - body.last_seen) * (body.velocity if body.velocity is not None else 0.0)
+                for body in self.bodies.bodies]
+        if not near:
+            return None
+        distances = np.hypot(*(np.vstack(near) - robot_xy).T)
+        closest = float(distances.min())
+        if not closest < config.stand_hit_m:
+            return None
+        count = int(np.count_nonzero(distances < config.stand_hit_m))
+        return Yield(count, closest, f'{count} moving returns within {config.stand_hit_m:g} m of the robot '
+                                     f'(stand_hit_m; nearest {closest:.2f} m): standing until they have moved off')
+
     def update(self, pose, goal_xy, t):
         """An Alert if the map (already updated with the scan taken at t) must trigger at pose (x, y, yaw).
 
@@ -332,7 +353,12 @@ class ObstacleMonitor:
         moving = self.map.moved_in_points(robot_xy, reach, config.moved_in_scans, config.moving_apart_m)
         self.bodies.update(moving[self.map.hit_by_latest_scan(moving)], t)
         in_way = self._yield(robot_xy, goal_xy, moving, t)
-        self.walking_out = None if in_way is None else self._walk_out(robot_xy, goal_xy, in_way, t, was_walking_out)
+        too_near = self._too_near(robot_xy, t)
+        if too_near is not None:
+            in_way = too_near               # at arm's length the robot stands, whatever the way ahead
+        else:
+            self.walking_out = (None if in_way is None else
+                                self._walk_out(robot_xy, goal_xy, in_way, t, was_walking_out))
         if self.walking_out is not None:
             in_way = self._in_way = None    # out of the way now, not after yield_release_s
         if in_way is not None:
