@@ -374,6 +374,20 @@ def test_moving_returns_do_not_invalidate_the_path():
     assert robot.decide(pose=(0.0, 0.0, math.pi / 2), goal=(0.0, 2.0), t=13.0) is not None
 
 
+def test_an_unanswered_alert_is_raised_again_while_the_robot_stands_for_a_moving_body():
+    """The planner waits no_path_timeout_s for a safe path and sees a new board only with a raised-again alert:
+    a paper_with_walker run that stood 8 s beside the walker after its alert saw one board in 15 s and gave
+    the goal up (f3b2ebd)."""
+    robot = exact([[0.3, 0.0]] * 5)
+    assert robot.decide(t=5.0) is not None                     # the alert; no plan comes
+    robot.map.add([[-0.2, 0.1]] * 2, moving=True)             # a body at the robot's side
+    assert robot.decide(t=5.0 + CONFIG.plan_timeout_s) is None     # awaiting the plan (the robot stands)
+    again = robot.decide(t=5.0 + CONFIG.plan_timeout_s + 1e-6)
+    assert again is not None and 'raised again' in again.reason
+    assert robot.monitor.yielding is not None                 # and the robot still stands for the body
+    assert len(again.obstacle_points) == 5                    # the body's returns are not in it
+
+
 @pytest.mark.parametrize('clear_for, yielding', [(0.49, True), (0.5, False)])
 def test_the_robot_walks_on_once_the_way_has_been_clear_for_yield_release_s(clear_for, yielding):
     robot = moving([[0.5, 0.0]] * 5)

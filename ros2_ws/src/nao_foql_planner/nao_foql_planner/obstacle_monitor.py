@@ -331,7 +331,8 @@ class ObstacleMonitor:
         Returns that moved into seen free space within the last moved_in_scans scans are moving: they
         neither trigger nor invalidate the path, nor go into an alert's points (a plan round where a person
         is now leads into where they will be); in the way ahead they make the robot yield (self.yielding),
-        and no alert is raised meanwhile, until yield_release_s after the last scan that found them there.
+        and no alert is raised meanwhile, until yield_release_s after the last scan that found them there,
+        but an alert still unanswered after plan_timeout_s is raised again (the planner's only new board).
         One that stays put is an obstacle like any other moved_in_scans scans later."""
         config = self.config
         self.deferred = None
@@ -365,7 +366,8 @@ class ObstacleMonitor:
             self._in_way = (t, in_way)
         if self._in_way is not None and 0.0 <= t - self._in_way[0] < config.yield_release_s:
             self.yielding = in_way or self._in_way[1]   # a scan or two without them is not a clear way yet
-            return None
+            if unanswered is None:
+                return None   # an alert that waits for its plan is raised again all the same (a new board)
         points_map = self.map.occupied_points(pose[:2], config.perception_radius)
         if len(moving):
             points_map = points_map[~_rows_in(points_map, moving)]
