@@ -310,8 +310,9 @@ class ObstacleMonitor:
         """A Yield while a tracked moving body's returns, carried along at its velocity to t, lie closer than
         stand_hit_m to the robot's centre, ahead, beside or behind it (else None). The robot then stands,
         walking out included, until yield_release_s after the last scan that found one so near. Walking on
-        next to a body it had stood for, or into one that came from behind, the robot moved 0.05-0.14 m from
-        paper_with_walker's walker (centre to surface) in 5 of 10 recorded runs at 450556e (docs/planner.md)."""
+        next to a body it had stood for, or into one that came from behind, the robot came 0.06-0.13 m from
+        paper_with_walker's walker (centre to surface) in 3 of 10 runs recorded with 450556e's navigation
+        (docs/planner.md)."""
         config = self.config
         near = [body.points + (t - body.last_seen) * (body.velocity if body.velocity is not None else 0.0)
                 for body in self.bodies.bodies]
