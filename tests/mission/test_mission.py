@@ -169,8 +169,9 @@ def test_moving_obstacles_are_let_pass_and_never_walked_into(ros_graph, tmp_path
     assert ros_graph.wait_for_exit(bringup, 300.0) in (0, 5), bringup.log_tail(40)   # 5: reached, with collisions
     summary = summary_of(tmp_path)
     assert summary['reached_goal'] and summary['final_goal_error_m'] < 0.15, summary
-    if scenario in ('person_crossing', 'oncoming'):   # met in 40 of 40 bench runs; patrol and paper_with_walker
-        assert summary['collisions'] == 0, summary    # miss it in 2 and 2 of 20 (README, "Moving obstacles")
+    if scenario in ('person_crossing', 'oncoming'):   # met in every bench run; patrol and paper_with_walker had
+        assert summary['collisions'] == 0, summary    # own contacts in 1-4 of 20 runs before f3b2ebd, none in 20
+                                                      # since: one table, not yet a rule (README, "Moving obstacles")
     monitor_log = (tmp_path / 'obstacle_monitor.log').read_text()
     assert 'yielding: ' in monitor_log and 'walking on' in monitor_log
     if scenario == 'person_crossing':      # the benches: at least 0.387 m (0.211 m the table before) in 20 of 20
