@@ -251,33 +251,36 @@ def test_a_blocking_stop_move_does_not_freeze_the_sensors(start):
 
 
 def test_scans_are_stamped_when_the_robot_took_them_not_when_they_arrived(start):
-    fake = InProcessFakeNaoqi(round_trip_s=0.2)
+    """The stamp is the midpoint of the call's round trip. The fake, its latency relay and this test's executor
+    share one interpreter with the link, so on a loaded machine one leg of a call waits for the GIL: with a
+    0.2 s round trip a correct bridge's stamps came 0.03-0.12 s from the sample (median up to 0.06 s) while a
+    fresh clone's suite ran beside it. With 0.4 s a stamp taken at the request or at arrival is 0.2 s off,
+    twice the 0.1 s allowed for the median here (0.6 s does not connect: libqi's 2 s handshake)."""
+    round_trip_s = 0.4
+    fake = InProcessFakeNaoqi(round_trip_s=round_trip_s)
     try:
         _, _, recorder = start(fake)
         sampled = []
         original = fake.nao.laser_value
 
         def laser_value():
-            # The middle of the fake's service: it raycasts 667 beams after it samples the pose, 30 ms on a
-            # loaded CI machine, which a NAO (ALMemory hands back a stored scan) does not; that time is on the
-            # reply's leg, so it moved every stamp 0.03 s from the start of the call.
+            # the middle of the fake's service: it raycasts 667 beams after it samples the pose, which a NAO
+            # (ALMemory hands back a stored scan) does not
             started = time.monotonic()
             rows = original()
             sampled.append((started + time.monotonic()) / 2.0)
             return rows
 
         fake.nao.laser_value = laser_value
-        wait_for(lambda: recorder.count('scan') >= 6, what='scans')
+        wait_for(lambda: recorder.count('scan') >= 6, what='scans', timeout=60.0)
         with recorder.lock:
             arrivals = list(recorder.acquired['scan'][-5:])
         offsets = []
         for arrival, acquired in arrivals:
             taken = min(sampled, key=lambda t: abs(t - acquired))
             offsets.append(abs(acquired - taken))
-            assert arrival - taken > 0.08                  # arrival is half a round trip later
-        # The stamp is the midpoint of the round trip, so one leg slowed by a loaded machine moves a single
-        # stamp (one CI run: 0.064 s off); stamping at the request or at arrival puts every one 0.1 s off.
-        assert float(np.median(offsets)) < 0.03, offsets
+            assert arrival - taken > round_trip_s / 2 - 0.1        # arrival is half a round trip later
+        assert float(np.median(offsets)) < round_trip_s / 4, offsets
     finally:
         fake.close()
 
