@@ -81,7 +81,10 @@ def test_without_any_command_the_clock_runs_at_real_time_at_most(ros_graph):
                                                                                   time.monotonic())), 10)
     ros_graph.spin_until(lambda: len(clocks) >= 100, 30.0, '100 /clock messages (2 s of sim time)')
     (sim_first, wall_first), (sim_last, wall_last) = clocks[0], clocks[-1]
-    assert sim_last - sim_first <= (wall_last - wall_first) + 0.1, 'faster than real time with nothing commanding'
+    # The wall times are receipts: the first messages can come late, in a burst (a fresh clone's run: 1.98 s
+    # of sim time in 1.79 s between receipts, 1.1x). As fast as possible, this sim runs 10x (1.98 s in 0.19 s).
+    assert sim_last - sim_first <= 1.25 * (wall_last - wall_first) + 0.1, \
+        'faster than real time with nothing commanding'
     assert 'no /cmd_vel yet: /clock runs at 1x real time' in sim.log_tail(50)
 
 
