@@ -113,6 +113,18 @@ def test_an_unusable_scan_is_refused(arguments, message):
         LocalMap(COARSE).update([1.0], *arguments)
 
 
+def test_the_latest_scan_s_usable_fraction_counts_returns_and_free_beams_only():
+    """What the monitor calls blind: returns at range_min and +inf count, NaN, -inf, 0 and under range_min
+    do not."""
+    local_map = LocalMap(COARSE)
+    assert local_map.latest_usable_fraction == 1.0          # no scan yet: nothing says the laser is blind
+    ranges = [RANGE_MIN, math.inf, 7.0, 1.0, math.nan, -math.inf, 0.0, math.nextafter(RANGE_MIN, 0.0)]
+    local_map.update(ranges, 0.0, 0.01, RANGE_MIN, RANGE_MAX, (0.0, 0.0, 0.0))
+    assert local_map.latest_usable_fraction == 0.5
+    local_map.update([math.nan] * 4, 0.0, 0.01, RANGE_MIN, RANGE_MAX, (0.0, 0.0, 0.0))
+    assert local_map.latest_usable_fraction == 0.0
+
+
 # --- marking and clearing ------------------------------------------------------------------------------------
 
 def test_the_occupancy_grid_is_row_major_with_rows_along_y():

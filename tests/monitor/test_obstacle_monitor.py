@@ -34,6 +34,7 @@ class ExactMap:
         self.points = np.empty((0, 2))
         self.reported = np.zeros(0, dtype=bool)
         self.moving = np.zeros(0, dtype=bool)
+        self.latest_usable_fraction = 1.0   # of the latest scan's beams, a return or free
 
     def add(self, points, moving=False):
         self.points = np.vstack([self.points, np.asarray(points, dtype=float).reshape(-1, 2)])
@@ -442,6 +443,53 @@ def test_a_body_too_near_is_carried_at_its_velocity_to_the_decision(after, yield
     robot.map.moving = robot.map.reported = np.zeros(0, bool)
     robot.decide(t=1.4 + after)
     assert (robot.monitor.yielding is not None) == yields
+
+
+@pytest.mark.parametrize('after, stands', [(CONFIG.near_release_s - 0.05, True), (CONFIG.near_release_s, False)])
+def test_a_body_lost_from_view_at_arm_s_length_holds_the_robot_near_release_s(after, stands):
+    """Seen 0.2 m beside the robot, then gone (behind it, where the laser does not look): it stands until
+    near_release_s after that scan, longer than yield_release_s."""
+    assert CONFIG.near_release_s > CONFIG.yield_release_s + 0.05
+    robot = moving([[0.0, 0.2]] * 2)
+    robot.decide(t=1.0)
+    assert 'within 0.3 m of the robot' in robot.monitor.yielding.reason
+    robot.map.points = np.empty((0, 2))
+    robot.map.moving = robot.map.reported = np.zeros(0, bool)
+    robot.decide(t=1.0 + CONFIG.yield_release_s + 0.05)          # the corridor's release would walk on here
+    assert robot.monitor.yielding is not None
+    robot.decide(t=1.0 + after)
+    assert (robot.monitor.yielding is not None) == stands
+
+
+@pytest.mark.parametrize('usable, stands', [(CONFIG.blind_usable_fraction - 1e-9, True),
+                                            (CONFIG.blind_usable_fraction, False)])
+def test_a_blind_scan_makes_the_robot_stand_until_near_release_s_after_it_sees_again(usable, stands):
+    """Nothing in the map: only the scan's unusable beams (a laser inside a walker gave none usable for
+    2.4 s) say something may be at arm's length."""
+    robot = moving([])
+    robot.map.latest_usable_fraction = usable
+    assert robot.decide(t=1.0) is None
+    assert (robot.monitor.yielding is not None) == stands
+    if stands:
+        assert robot.monitor.yielding.yielding and 'the scan is blind' in robot.monitor.yielding.reason
+        assert robot.monitor.yielding.points_in_way == 0 and robot.monitor.yielding.closest_m == math.inf
+    robot.map.latest_usable_fraction = 1.0
+    robot.decide(t=1.0 + CONFIG.near_release_s - 0.05)
+    assert (robot.monitor.yielding is not None) == stands
+    robot.decide(t=1.0 + CONFIG.near_release_s)
+    assert robot.monitor.yielding is None
+
+
+def test_the_arm_s_length_hold_outlasts_a_new_goal_and_stops_walking_out():
+    """A new goal does not move the body, and walking out of a lane waits for the hold to end."""
+    robot = lane_robot(near_release_s=0.45)
+    robot.map.latest_usable_fraction = 0.0
+    robot.decide(t=0.9)                          # blind: held until t = 1.35
+    robot.map.latest_usable_fraction = 1.0
+    robot.monitor.new_goal()
+    decisions = walk_body(robot, *LANE)          # t = 1.0 .. 1.5; without the hold it walks out from 1.3 on
+    assert [out is not None for _, out in decisions] == [False] * 4 + [True] * 2
+    assert all('the scan is blind' in yielding.reason for yielding, _ in decisions[:4])
 
 
 # --- walking out of a moving body's way instead of standing in it ------------------------------------------

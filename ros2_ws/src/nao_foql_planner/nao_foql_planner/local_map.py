@@ -341,6 +341,7 @@ class LocalMap:
         self._unseen = np.zeros((cells, cells), dtype=np.bool_)
         self._scans = 0
         self._epoch = 0             # the scan count when the map was last empty (made or reset)
+        self.latest_usable_fraction = 1.0   # of the latest scan's beams, those a return or free (below)
         self._origin_col = self._origin_row = -(cells // 2)  # centred on the map frame's origin (the start)
         self._trees = {}
 
@@ -393,6 +394,10 @@ class LocalMap:
             raise ValueError(f'laser_pose must be finite, got {laser_pose!r}')
         self._follow(laser_x, laser_y)
         self._scans += 1
+        # The beams that mark or clear (_integrate_scan): a range >= range_min and > 0, +inf included. The
+        # rest (NaN, -inf, 0, under range_min) say nothing; a laser inside a body returns only those.
+        self.latest_usable_fraction = (float(np.count_nonzero((ranges >= range_min) & (ranges > 0.0))
+                                             / ranges.size) if ranges.size else 0.0)
         config = self.config
         _integrate_scan(ranges, float(angle_min), float(angle_increment), float(range_min), float(range_max),
                         laser_x, laser_y, laser_yaw, self._origin_col, self._origin_row, config.resolution_m,

@@ -90,6 +90,11 @@ class MonitorConfig:
     stand_hit_m: float = 0.3         # standing is unsafe when a body's returns are predicted this near the
                                      # robot's centre (its footprint, 0.15 m, and 0.15 m to spare), and the
                                      # robot stands while one is this near now (_too_near) [m]
+    near_release_s: float = 1.5      # ... and until this long after the last scan that found one so near, or
+                                     # was blind: a body lost from view there is behind the robot or around
+                                     # its laser (docs/planner.md) [s]
+    blind_usable_fraction: float = 0.5  # a scan with fewer of its beams a return or free is blind (the safety
+                                        # stop's min_valid_fraction): the laser may be inside a body
     walk_out_gain_m: float = 0.15    # ... and walking on is chosen when it keeps this much more than standing [m]
     laser_x: float = 0.0             # base_link -> laser offset [m, m, rad]
     laser_y: float = 0.0
@@ -101,7 +106,9 @@ class MonitorConfig:
                                 'yield_distance_m', 'yield_corridor_m', 'yield_release_s', 'moving_apart_m',
                                 'approach_corridor_m', 'approach_window_s', 'approach_margin_m',
                                 'prediction_horizon_s', 'min_body_speed_m_s', 'walk_on_speed_m_s', 'stand_hit_m',
-                                'walk_out_gain_m'))
+                                'walk_out_gain_m', 'near_release_s'))
+        if not (0.0 <= self.blind_usable_fraction <= 1.0):
+            raise ValueError(f'blind_usable_fraction must lie in [0, 1], got {self.blind_usable_fraction!r}')
         if self.safe_distance > self.trigger_distance:
             raise ValueError(f'safe_distance ({self.safe_distance}) must not exceed trigger_distance '
                              f'({self.trigger_distance})')
@@ -180,6 +187,8 @@ class ObstacleMonitor:
         self.deferred = None        # why the last update raised no alert although it would have (replan cap)
         self.yielding = None        # Yield while moving returns are in the way ahead, else None
         self._in_way = None         # (t, Yield) of the last scan that found them in the way
+        self._near = None           # (t, Yield) of the last scan that found a body at arm's length (_too_near);
+                                    # kept across goals: a new goal does not move the body
         self._gaps = collections.deque()  # (t, gap): how near moving returns came to the way ahead, recently
         self.bodies = BodyTracker()       # the moving returns as bodies, with velocities
         self.walking_out = None     # why the robot walks on although moving returns are in its way, else None
@@ -308,23 +317,31 @@ class ObstacleMonitor:
 
     def _too_near(self, robot_xy, t):
         """A Yield while a tracked moving body's returns, carried along at its velocity to t, lie closer than
-        stand_hit_m to the robot's centre, ahead, beside or behind it (else None). The robot then stands,
-        walking out included, until yield_release_s after the last scan that found one so near. Walking on
-        next to a body it had stood for, or into one that came from behind, the robot came 0.06-0.13 m from
-        paper_with_walker's walker (centre to surface) in 3 of 10 runs recorded with 450556e's navigation
-        (docs/planner.md)."""
+        stand_hit_m to the robot's centre, ahead, beside or behind it, or while the scan is blind (fewer than
+        blind_usable_fraction of its beams a return or free); else None. The robot then stands, walking out
+        included, until near_release_s after the last such scan (update). Walking on next to a body it had
+        stood for, or into one that came from behind, the robot came 0.06-0.13 m from paper_with_walker's
+        walker (centre to surface) in 3 of 10 runs recorded with 450556e's navigation; with this rule and
+        yield_release_s (0.5 s) as the release, 0.10-0.13 m in 4 of 10 at 88754e9, the walker having left
+        through the 120 degrees behind the robot that the laser does not see, or from around the laser, whose
+        every beam was then unusable for up to 2.4 s (docs/planner.md)."""
         config = self.config
         near = [body.points + (t - body.last_seen) * (body.velocity if body.velocity is not None else 0.0)
                 for body in self.bodies.bodies]
-        if not near:
-            return None
-        distances = np.hypot(*(np.vstack(near) - robot_xy).T)
-        closest = float(distances.min())
-        if not closest < config.stand_hit_m:
-            return None
-        count = int(np.count_nonzero(distances < config.stand_hit_m))
-        return Yield(count, closest, f'{count} moving returns within {config.stand_hit_m:g} m of the robot '
-                                     f'(stand_hit_m; nearest {closest:.2f} m): standing until they have moved off')
+        distances = np.hypot(*(np.vstack(near) - robot_xy).T) if near else np.empty(0)
+        closest = float(distances.min(initial=math.inf))
+        if closest < config.stand_hit_m:
+            count = int(np.count_nonzero(distances < config.stand_hit_m))
+            return Yield(count, closest, f'{count} moving returns within {config.stand_hit_m:g} m of the robot '
+                                         f'(stand_hit_m; nearest {closest:.2f} m): standing until '
+                                         f'{config.near_release_s:g} s after they have moved off (near_release_s)')
+        usable = self.map.latest_usable_fraction
+        if usable < config.blind_usable_fraction:
+            return Yield(0, math.inf, f'the scan is blind: {100.0 * usable:.0f} % of its beams a return or free '
+                                      f'(blind_usable_fraction {100.0 * config.blind_usable_fraction:.0f} %), as '
+                                      f'with the laser inside a body: standing until {config.near_release_s:g} s '
+                                      f'after it sees again (near_release_s)')
+        return None
 
     def update(self, pose, goal_xy, t):
         """An Alert if the map (already updated with the scan taken at t) must trigger at pose (x, y, yaw).
@@ -357,18 +374,22 @@ class ObstacleMonitor:
         in_way = self._yield(robot_xy, goal_xy, moving, t)
         too_near = self._too_near(robot_xy, t)
         if too_near is not None:
-            in_way = too_near               # at arm's length the robot stands, whatever the way ahead
-        else:
+            self._near = (t, too_near)
+        near = (too_near or self._near[1]
+                if self._near is not None and 0.0 <= t - self._near[0] < config.near_release_s else None)
+        if near is None:
             self.walking_out = (None if in_way is None else
                                 self._walk_out(robot_xy, goal_xy, in_way, t, was_walking_out))
+        # else at arm's length the robot stands, whatever the way ahead
         if self.walking_out is not None:
             in_way = self._in_way = None    # out of the way now, not after yield_release_s
         if in_way is not None:
             self._in_way = (t, in_way)
         if self._in_way is not None and 0.0 <= t - self._in_way[0] < config.yield_release_s:
-            self.yielding = in_way or self._in_way[1]   # a scan or two without them is not a clear way yet
-            if unanswered is None:
-                return None   # an alert that waits for its plan is raised again all the same (a new board)
+            in_way = in_way or self._in_way[1]   # a scan or two without them is not a clear way yet
+        self.yielding = near or in_way
+        if self.yielding is not None and unanswered is None:
+            return None   # an alert that waits for its plan is raised again all the same (a new board)
         points_map = self.map.occupied_points(pose[:2], config.perception_radius)
         if len(moving):
             points_map = points_map[~_rows_in(points_map, moving)]

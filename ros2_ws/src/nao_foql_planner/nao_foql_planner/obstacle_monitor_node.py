@@ -131,6 +131,12 @@ def _specs():
                         'this close to the robot\'s centre [m] ...', runtime=True, low=0.001, high=5.0),
         parameters.Spec('walk_out_gain_m', monitor.walk_out_gain_m, '... and the robot walks on out of its way '
                         'when that keeps this much more [m]', runtime=True, low=0.001, high=5.0),
+        parameters.Spec('near_release_s', monitor.near_release_s, 'a moving body this close now, or a blind '
+                        'scan, makes the robot stand until this long after the last such scan [s]', runtime=True,
+                        low=0.01, high=60.0),
+        parameters.Spec('blind_usable_fraction', monitor.blind_usable_fraction, 'a scan with fewer of its beams '
+                        'a return or free is blind (the laser may be inside a body): the robot stands',
+                        runtime=True, low=0.0, high=1.0),
         parameters.Spec('pose_timeout', 0.5, 'a scan whose pose has not come within this is dropped [s]',
                         runtime=True, low=0.001, high=60.0),
         parameters.Spec('map_publish_rate_hz', 2.0, 'rate of /foql/local_map [Hz]', low=0.01, high=50.0),
