@@ -675,9 +675,6 @@ def box_ranges(laser_xy, low, high, behind=3.0):
     return np.where((leave >= entry) & (entry > 0), entry, behind)
 
 
-@pytest.mark.xfail(strict=True, reason='known limit (docs/planner.md, "Moved in"): the fix, tried at 74981ed, made '
-                   "paper_with_walker's walker wholly moving and its contacts of the robot's own went from 2 runs "
-                   'of 20 to 10; it waits for a prediction that handles that walker')
 @pytest.mark.parametrize('speed, direction', [(0.35, 1.0), (0.35, -1.0), (0.25, 1.0)])
 def test_a_box_sliding_along_its_face_across_seen_free_space_is_moving_over_all_of_it(speed, direction):
     """Found tracing a mission (patrol, a goal 0.2 m beside the box's lane): the cells of the box's face toward
@@ -737,3 +734,25 @@ def test_walking_past_the_paper_objects_sees_fewer_moving_returns_than_make_the_
         worst = max(worst, len(local_map.moved_in_points((1.0, 0.0), 3.0, config.moved_in_scans,
                                                          config.moving_apart_m)))
     assert worst < config.yield_min_points
+
+
+@pytest.mark.parametrize('speed', [0.25, 0.35])
+def test_a_body_walking_straight_at_the_laser_is_moving_over_its_front(speed):
+    """Patrol's cylinder and box walked head-on at a robot, slower than 1.5 cells a scan: behind each new
+    front return (along the beam) lay the last scan's front, occupied, so the front counted as the room
+    (traced at 88754e9: the robot planned round it and walked on beside it, 0.04-0.11 m from its surface).
+    Every front return the scan hits must be moving once the body has walked into seen free space."""
+    from nao_foql_planner.obstacle_monitor import MonitorConfig
+    config = MonitorConfig()
+    local_map = LocalMap()
+    for _ in range(40):
+        scan(local_map, np.full(BEAMS, np.inf))          # the floor seen free, nothing else within range
+    not_moving = []
+    for step in range(40):                               # a 0.25 m-radius body from 2.2 m toward the laser
+        centre = np.array([2.2 - 0.1 * speed * step, 0.0])
+        scan(local_map, pole_ranges((0.0, 0.0), centre, 0.25))
+        surface = local_map.occupied_points((0.0, 0.0), 3.0)
+        surface = surface[local_map.hit_by_latest_scan(surface)]
+        moved = local_map.moved_in_points((0.0, 0.0), 3.0, config.moved_in_scans, config.moving_apart_m)
+        not_moving.append(len(surface) - len(moved[local_map.hit_by_latest_scan(moved)]))
+    assert max(not_moving[1:]) == 0, not_moving

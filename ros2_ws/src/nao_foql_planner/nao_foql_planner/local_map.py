@@ -71,14 +71,17 @@ and later not (tests/monitor/test_local_map.py does the paper part):
 With the defaults no occupied cell's return lay farther than 5 cm from a surface.
 
 Moved in. A return that lands in a cell the map had seen free (l <=
-free_log_odds) records the scan's index in that cell: something moved into
-seen free space. A static surface is first seen in unknown cells (nothing saw
-through it), so `moved_in_points` tells a moving obstacle's returns from the
-room's; something that stops leaves that set within the scans asked for.
-Known limit: behind the face of a box that slides along itself lie the box's
-own cells (hit by its leading side), so that face is not moved in and counts
-as the room (docs/planner.md, "Moved in": counting it as moving was tried and
-measured, and not kept).
+free_log_odds), with the space 1.5 cells behind it along the beam seen free
+before the body came (free still, or occupied by something that moved into
+it: behind the face of a box sliding along it lie the box's own cells, which
+its leading side hit, and behind the front of a body walking at the laser
+slower than 1.5 cells a scan lies its front of the scan before), records the
+scan's index in that cell: something moved
+into seen free space. A static surface is first seen in unknown cells (nothing
+saw through it), so `moved_in_points` tells a moving obstacle's returns from
+the room's; something that stops leaves that set within the scans asked for.
+So do the cells a body leaves in its own shadow: unseen, they stay occupied
+and count as the room until seen again.
 
 Queries: `occupied_points` (the returns of the occupied cells, optionally
 within a radius), `moved_in_points`, `distance_to_occupied` (a k-d tree of them, rebuilt once
@@ -237,13 +240,17 @@ def _integrate_scan(ranges, angle_min, angle_increment, range_min, range_max, la
                 since[stored_row, stored_col] = scan_index
                 unseen[stored_row, stored_col] = log_odds[stored_row, stored_col] == 0.0
             if log_odds[stored_row, stored_col] <= free_log_odds:
-                # Seen free, and so was the space 1.5 cells behind the return: something moved in front of
-                # free space. A static surface hides its inside, which was never seen (unknown).
+                # Seen free, and so was the space 1.5 cells behind the return before the body came: it is
+                # seen free still, or it is occupied by something that moved into it (its occupancy began
+                # with an arrival; behind a box's face that slides along it lie the box's own cells, hit by
+                # its leading side). A static surface hides its inside, which was never seen (unknown).
                 behind_col = int(math.floor((x + 1.5 * resolution * math.cos(angle)) / resolution))
                 behind_row = int(math.floor((y + 1.5 * resolution * math.sin(angle)) / resolution))
-                if (origin_col <= behind_col < origin_col + cells and origin_row <= behind_row < origin_row + cells
-                        and log_odds[behind_row % cells, behind_col % cells] <= free_log_odds):
-                    arrived[stored_row, stored_col] = scan_index
+                if origin_col <= behind_col < origin_col + cells and origin_row <= behind_row < origin_row + cells:
+                    behind = behind_row % cells, behind_col % cells
+                    if (log_odds[behind] <= free_log_odds
+                            or (log_odds[behind] >= occupied_log_odds and arrived[behind] == since[behind])):
+                        arrived[stored_row, stored_col] = scan_index
             log_odds[stored_row, stored_col] = min(max(log_odds[stored_row, stored_col], 0.0) + hit_log_odds,
                                                    max_log_odds)
             stamp[stored_row, stored_col] = hit
