@@ -44,7 +44,8 @@ nor go into an alert; in the way ahead they make the robot yield (stand, no
 alert) until the way has been clear of them for yield_release_s, unless
 standing would leave the robot in a tracked body's way and walking on gets it
 out (_walk_out). A tracked body closer than stand_hit_m to the robot, from any
-side, makes it stand, walking out included (_too_near). A plan round where a
+side, makes it stand, walking out included, until near_release_s after the
+last scan that found one so near, and so does a blind scan (_too_near). A plan round where a
 person is now leads into where they will be (docs/planner.md).
 A new goal resets everything to walking and forgets which cells were known,
 so no state left from the old goal can blind the monitor.
