@@ -303,7 +303,9 @@ def test_every_checked_scan_is_announced_with_its_stamp_after_its_alert(monitor,
 
 def test_a_body_crossing_the_standing_robot_s_lane_is_stood_for_then_walked_out_of(monitor, ros_graph):
     """/foql/yield: yielding while the body's velocity is unknown, then (yielding false, the reason said)
-    walking out of its way once standing is predicted to leave the robot in it."""
+    walking out of its way once standing is predicted to leave the robot in it. The body is narrow: a
+    0.2 m-radius one crossing there cannot be walked out of at 0.12 m/s, and since bf10dfa the local map sees
+    its whole front moving (before, only its edges), so the monitor rightly stands for it."""
     from nao_foql_msgs.msg import Yield
     yields = ros_graph.subscribe('/foql/yield', Yield)
     checked = ros_graph.subscribe('/foql/monitor/checked', Header)
@@ -318,8 +320,8 @@ def test_a_body_crossing_the_standing_robot_s_lane_is_stood_for_then_walked_out_
         step_checked([])
     ros_graph.spin_until(lambda: len(yields) >= 5, 10.0, 'a decision for each scan')
     first = len(yields)
-    for scan in range(12):                                # a 0.2 m-radius body crossing the robot's place
-        step_checked([(0.0, -0.6 + 0.015 * scan, 0.2)])
+    for scan in range(12):                                # a 0.05 m-radius body crossing the robot's place
+        step_checked([(0.05, -0.6 + 0.015 * scan, 0.05)])
     ros_graph.spin_until(lambda: len(yields) >= first + 12, 10.0, 'a decision for each scan')
     states = ['Y' if y.yielding else 'W' if 'walking out' in y.reason else '.' for y in yields[first:]]
     assert ''.join(states).startswith('YYY') and 'W' in states, states
