@@ -53,6 +53,13 @@ class Body:
     def centroid(self) -> np.ndarray:
         return np.array(self.history[-1][1:])
 
+    def returns_at(self, times):
+        """Its returns carried along at its velocity (without one: where they were seen) to times [s]: (N, 2)
+        for one time, (T, N, 2) for T of them."""
+        velocity = self.velocity if self.velocity is not None else np.zeros(2)
+        after = np.asarray(times, dtype=float) - self.last_seen
+        return self.points + after[..., None, None] * velocity
+
 
 def clusters(points, link_m):
     """Index arrays, one per group of points linked by chains of distances <= link_m."""
@@ -122,11 +129,8 @@ def predicted_clearance(bodies, robot_positions, times, now):
     body's returns carried along at its velocity from when they were seen (a body with none yet: where it
     is); inf without bodies."""
     clearance = math.inf
-    times = np.asarray(times, dtype=float)
+    times = now + np.asarray(times, dtype=float)
     for body in bodies:
-        velocity = body.velocity if body.velocity is not None else np.zeros(2)
-        ahead = times + (now - body.last_seen)
-        carried = body.points[None, :, :] + ahead[:, None, None] * velocity[None, None, :]   # (T, N, 2)
-        gaps = np.hypot(*(carried - robot_positions[:, None, :]).transpose(2, 0, 1))
+        gaps = np.hypot(*(body.returns_at(times) - robot_positions[:, None, :]).transpose(2, 0, 1))
         clearance = min(clearance, float(gaps.min()))
     return clearance

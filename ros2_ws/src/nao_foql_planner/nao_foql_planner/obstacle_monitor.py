@@ -327,8 +327,7 @@ class ObstacleMonitor:
         through the 120 degrees behind the robot that the laser does not see, or from around the laser, whose
         every beam was then unusable for up to 2.4 s (docs/planner.md)."""
         config = self.config
-        near = [body.points + (t - body.last_seen) * (body.velocity if body.velocity is not None else 0.0)
-                for body in self.bodies.bodies]
+        near = [body.returns_at(t) for body in self.bodies.bodies]
         distances = np.hypot(*(np.vstack(near) - robot_xy).T) if near else np.empty(0)
         closest = float(distances.min(initial=math.inf))
         if closest < config.stand_hit_m:
