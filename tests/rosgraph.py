@@ -161,17 +161,18 @@ class RosGraph:
         self.spin_until(lambda: len(received) >= count, timeout, f'{count} message(s) on {topic}')
         return received[:count]
 
-    def call(self, service_type, name, request, timeout=20.0):
+    def call(self, service_type, name, request, timeout=20.0, idempotent=None):
         """Call a service once it is available and return the response.
 
         service_is_ready sees the server's request reader, not that the server has matched this client's
-        response reader: Fast DDS then drops the response ("failed to send response (timeout)", seen in a
-        full run). A parameter service's request (rcl_interfaces) is idempotent, so it is sent again every
-        RESEND_AFTER_S until one is answered; any other service is called once.
+        response reader: Fast DDS then drops the response ("failed to send response (timeout)", seen in
+        full runs). An idempotent request is therefore sent again every RESEND_AFTER_S until one is
+        answered; any other is sent once. A parameter service's request (rcl_interfaces) is idempotent
+        unless the caller says otherwise; for any other service the caller says so.
         """
         client = self.node.create_client(service_type, name)
         self.spin_until(client.service_is_ready, timeout, f'service {name}')
-        resend = service_type.__module__.startswith('rcl_interfaces.')
+        resend = service_type.__module__.startswith('rcl_interfaces.') if idempotent is None else idempotent
         futures = [client.call_async(request)]
         answered = lambda: any(future.done() for future in futures)  # noqa: E731
         deadline = time.monotonic() + timeout

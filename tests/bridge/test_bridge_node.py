@@ -228,7 +228,8 @@ def test_a_rested_robot_holds_commands_until_nao_wake_up_is_called(ros_graph, fa
     wait_for_log(ros_graph, bridge, 'commands are held: the robot is resting')
     assert not [c for c in fake_naoqi_process.calls() if c[0] > rested_at and c[1] in ('ALMotion.move',
                                                                                        'ALMotion.wakeUp')]
-    response = ros_graph.call(Trigger, '/nao/wake_up', Trigger.Request(), timeout=60.0)
+    # waking a robot that is awake changes nothing (ALMotion.wakeUp), so the request may be sent again
+    response = ros_graph.call(Trigger, '/nao/wake_up', Trigger.Request(), timeout=60.0, idempotent=True)
     assert response.success, response.message
     ros_graph.spin_until(lambda: any(c[0] > rested_at for c in fake_naoqi_process.calls('ALMotion.move')), 10.0,
                          'a move once awake')
@@ -242,7 +243,8 @@ def test_a_wake_up_that_cannot_be_done_is_answered_and_the_bridge_goes_on(ros_gr
         wait_for_log(ros_graph, bridge, 'connected to NAOqi')
         fake.kill()
         wait_for_log(ros_graph, bridge, 'lost the link')
-        response = ros_graph.call(Trigger, '/nao/wake_up', Trigger.Request(), timeout=60.0)
+        # with no link every wake-up is refused alike, so the request may be sent again (RosGraph.call)
+        response = ros_graph.call(Trigger, '/nao/wake_up', Trigger.Request(), timeout=60.0, idempotent=True)
         assert not response.success and 'no link to NAOqi' in response.message
         wait_for_log(ros_graph, bridge, '/nao/wake_up: no link to NAOqi')
         assert bridge.popen.poll() is None   # a refused wake-up is an answer, not a crash
