@@ -591,6 +591,57 @@ def test_once_walking_out_the_robot_walks_on_while_that_keeps_no_less_than_stand
     assert walk_body(robot, *LANE, scans=2, first=3)[-1][1] is None
 
 
+# --- standing for a body coming at the route from beside or behind --------------------------------------
+
+FROM_BEHIND = ((-0.2, 1.0), (0.2, -0.3))   # behind the robot's left shoulder, crossing the way ahead at x = 0.47
+
+
+def test_a_body_coming_at_the_route_from_behind_is_stood_for_once_its_velocity_is_known():
+    """It stays behind the robot (x < 0), where the way ahead (_yield) lets it be; standing it passes 0.39 m
+    from the robot's centre, walking on 0.10 m (at the prediction's 0.25 s steps)."""
+    assert walking_clearance(*FROM_BEHIND, 0.3) < 0.11 and walking_clearance(*FROM_BEHIND, 0.3, speed=0.0) > 0.38
+    robot = lane_robot()
+    decisions = walk_body(robot, *FROM_BEHIND)       # t = 1.0 .. 1.5, the body at x = -0.2 .. -0.1
+    assert [yielding is not None for yielding, _ in decisions] == [False] * 3 + [True] * 3
+    assert all(out is None for _, out in decisions)
+    assert all(yielding.yielding and 'coming at the route' in yielding.reason and yielding.points_in_way == 5
+               for yielding, _ in decisions[3:])
+
+
+@pytest.mark.parametrize('margin, stands', [(-1e-9, False), (1e-9, True)])
+def test_walking_on_is_predicted_into_the_body_within_stand_hit_m(margin, stands):
+    robot = lane_robot(stand_hit_m=walking_clearance(*FROM_BEHIND, 0.3) + margin)
+    decisions = walk_body(robot, *FROM_BEHIND, scans=4)
+    assert (decisions[-1][0] is not None) == stands
+
+
+@pytest.mark.parametrize('margin, stands', [(-1e-9, True), (1e-9, False)])
+def test_standing_must_keep_walk_out_gain_m_more_than_walking_on(margin, stands):
+    gain = walking_clearance(*FROM_BEHIND, 0.3, speed=0.0) - walking_clearance(*FROM_BEHIND, 0.3)
+    robot = lane_robot(walk_out_gain_m=gain + margin)
+    decisions = walk_body(robot, *FROM_BEHIND, scans=4)
+    assert (decisions[-1][0] is not None) == stands
+
+
+def test_a_body_too_slow_to_predict_does_not_stop_a_robot_it_is_not_in_the_way_of():
+    robot = lane_robot()
+    slow = np.asarray(FROM_BEHIND[1]) * (CONFIG.min_body_speed_m_s * 0.9 / math.hypot(*FROM_BEHIND[1]))
+    assert all(yielding is None for yielding, _ in walk_body(robot, FROM_BEHIND[0], slow, scans=8))
+
+
+@pytest.mark.parametrize('after, stands', [(CONFIG.near_release_s - 0.05, True), (CONFIG.near_release_s + 1e-9, False)])
+def test_a_body_coming_at_the_route_holds_the_robot_near_release_s_after_the_last_such_prediction(after, stands):
+    """Its returns, seen less and less as it goes behind the robot, gave ever worse velocities: the hold
+    outlasts them. (The hold's exact end is tested with the blind scan, at a time sum without rounding.)"""
+    robot = lane_robot()
+    walk_body(robot, *FROM_BEHIND, scans=4)          # the last scan (t = 1.3) stands for it
+    robot.map.points = np.empty((0, 2))
+    robot.map.moving = robot.map.reported = np.zeros(0, bool)
+    robot.monitor.bodies.reset()                     # out of view: the track is gone
+    robot.decide(t=robot.t + after)
+    assert (robot.monitor.yielding is not None) == stands
+
+
 def test_the_moving_returns_of_the_whole_window_are_found_beyond_the_monitor_s_reach():
     """The planner's goal checks leave these out: a body walking past a goal 3 m away is no obstacle there."""
     robot = Robot()

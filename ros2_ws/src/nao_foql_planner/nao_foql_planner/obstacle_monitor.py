@@ -45,7 +45,8 @@ alert) until the way has been clear of them for yield_release_s, unless
 standing would leave the robot in a tracked body's way and walking on gets it
 out (_walk_out). A tracked body closer than stand_hit_m to the robot, from any
 side, makes it stand, walking out included, until near_release_s after the
-last scan that found one so near, and so does a blind scan (_too_near). A plan round where a
+last scan that found one so near, and so does a blind scan (_too_near), and walking on predicted to
+come within stand_hit_m of a body that standing keeps clear of (_walking_into). A plan round where a
 person is now leads into where they will be (docs/planner.md).
 A new goal resets everything to walking and forgets which cells were known,
 so no state left from the old goal can blind the monitor.
@@ -188,8 +189,9 @@ class ObstacleMonitor:
         self.deferred = None        # why the last update raised no alert although it would have (replan cap)
         self.yielding = None        # Yield while moving returns are in the way ahead, else None
         self._in_way = None         # (t, Yield) of the last scan that found them in the way
-        self._near = None           # (t, Yield) of the last scan that found a body at arm's length (_too_near);
-                                    # kept across goals: a new goal does not move the body
+        self._near = None           # (t, Yield) of the last scan that found a body at arm's length (_too_near),
+                                    # or walking on predicted into one (_walking_into); kept across goals: a
+                                    # new goal does not move the body
         self._gaps = collections.deque()  # (t, gap): how near moving returns came to the way ahead, recently
         self.bodies = BodyTracker()       # the moving returns as bodies, with velocities
         self.walking_out = None     # why the robot walks on although moving returns are in its way, else None
@@ -290,6 +292,17 @@ class ObstacleMonitor:
                                      f'{config.yield_distance_m:g} m of the route (nearest {closest:.2f} m): '
                                      f'standing until they have passed')
 
+    def _predicted_clearances(self, bodies, robot_xy, goal_xy, t):
+        """(standing, walking on): the smallest distance between the robot's centre and the bodies' returns
+        carried along at constant velocity over prediction_horizon_s, the robot standing where it is, or
+        walking its route at walk_on_speed_m_s."""
+        config = self.config
+        times = np.arange(0.0, config.prediction_horizon_s + PREDICTION_STEP_S / 2, PREDICTION_STEP_S)
+        standing = predicted_clearance(bodies, np.repeat(robot_xy[None, :], len(times), axis=0), times, t)
+        ahead = route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.walk_on_speed_m_s * times[-1])
+        walking = predicted_clearance(bodies, positions_along(ahead, config.walk_on_speed_m_s * times), times, t)
+        return standing, walking
+
     def _walk_out(self, robot_xy, goal_xy, in_way, t, was_walking_out):
         """A Yield that lets the robot walk on (yielding False; why, in its reason) when standing for in_way
         would leave it in a moving body's way: with every body seen now tracked with a velocity and one of them
@@ -303,18 +316,38 @@ class ObstacleMonitor:
         if (goal_xy is None or not bodies or any(body.velocity is None for body in bodies)
                 or all(math.hypot(*body.velocity) < config.min_body_speed_m_s for body in bodies)):
             return None
-        times = np.arange(0.0, config.prediction_horizon_s + PREDICTION_STEP_S / 2, PREDICTION_STEP_S)
-        standing = predicted_clearance(bodies, np.repeat(robot_xy[None, :], len(times), axis=0), times, t)
+        standing, walking = self._predicted_clearances(bodies, robot_xy, goal_xy, t)
         if standing >= config.stand_hit_m:
             return None
-        ahead = route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.walk_on_speed_m_s * times[-1])
-        walking = predicted_clearance(bodies, positions_along(ahead, config.walk_on_speed_m_s * times), times, t)
         gain = 0.0 if was_walking_out else config.walk_out_gain_m
         if walking < standing + gain:
             return None
         return Yield(in_way.points_in_way, in_way.closest_m,
                      f'walking out of a moving body\'s way: standing, it is predicted {standing:.2f} m from the '
                      f'robot (stand_hit_m = {config.stand_hit_m:g} m), walking on {walking:.2f} m', yielding=False)
+
+    def _walking_into(self, robot_xy, goal_xy, t):
+        """A Yield (stand) when walking on along the route is predicted to bring the robot within stand_hit_m
+        of a tracked moving body (velocity known, at least min_body_speed_m_s) and standing keeps
+        walk_out_gain_m more: _walk_out's mirror, for a body coming at the route from beside or behind, which
+        the way ahead (_yield) leaves be. Else None. In a paper_with_walker run recorded at dfcc552 the walker,
+        turned back, came at the robot from behind its left shoulder at 0.3 m/s while the robot walked away at
+        0.13 m/s: walking on was predicted 0.01-0.05 m from it and standing 0.15-0.20 m for a second before
+        the walker left the laser's view, and the robot walked into it (docs/planner.md)."""
+        config = self.config
+        bodies = [body for body in self.bodies.bodies
+                  if body.velocity is not None and math.hypot(*body.velocity) >= config.min_body_speed_m_s]
+        if goal_xy is None or not bodies:
+            return None
+        standing, walking = self._predicted_clearances(bodies, robot_xy, goal_xy, t)
+        if walking >= config.stand_hit_m or standing < walking + config.walk_out_gain_m:
+            return None
+        count = sum(len(body.points) for body in bodies)
+        closest = min(float(np.hypot(*(body.returns_at(t) - robot_xy).T).min()) for body in bodies)
+        return Yield(count, closest, f'a moving body is coming at the route: walking on, it is predicted '
+                                     f'{walking:.2f} m from the robot (stand_hit_m = {config.stand_hit_m:g} m), '
+                                     f'standing {standing:.2f} m: standing until {config.near_release_s:g} s '
+                                     f'after that has changed (near_release_s)')
 
     def _too_near(self, robot_xy, t):
         """A Yield while a tracked moving body's returns, carried along at its velocity to t, lie closer than
@@ -372,7 +405,7 @@ class ObstacleMonitor:
         moving = self.map.moved_in_points(robot_xy, reach, config.moved_in_scans, config.moving_apart_m)
         self.bodies.update(moving[self.map.hit_by_latest_scan(moving)], t)
         in_way = self._yield(robot_xy, goal_xy, moving, t)
-        too_near = self._too_near(robot_xy, t)
+        too_near = self._too_near(robot_xy, t) or self._walking_into(robot_xy, goal_xy, t)
         if too_near is not None:
             self._near = (t, too_near)
         near = (too_near or self._near[1]
