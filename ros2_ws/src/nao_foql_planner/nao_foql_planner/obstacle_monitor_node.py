@@ -131,8 +131,9 @@ def _specs():
                         'this close to the robot\'s centre [m] ...', runtime=True, low=0.001, high=5.0),
         parameters.Spec('walk_out_gain_m', monitor.walk_out_gain_m, '... and the robot walks on out of its way '
                         'when that keeps this much more [m]', runtime=True, low=0.001, high=5.0),
-        parameters.Spec('near_release_s', monitor.near_release_s, 'a moving body this close now, or a blind '
-                        'scan, makes the robot stand until this long after the last such scan [s]', runtime=True,
+        parameters.Spec('near_release_s', monitor.near_release_s, 'a moving body this close now, a blind '
+                        'scan, or walking on predicted into a moving body that standing keeps clear of, makes the '
+                        'robot stand until this long after the last such scan [s]', runtime=True,
                         low=0.01, high=60.0),
         parameters.Spec('blind_usable_fraction', monitor.blind_usable_fraction, 'a scan with fewer of its beams '
                         'a return or free is blind (the laser may be inside a body): the robot stands',
