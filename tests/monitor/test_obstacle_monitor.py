@@ -389,6 +389,22 @@ def test_an_unanswered_alert_is_raised_again_while_the_robot_stands_for_a_moving
     assert len(again.obstacle_points) == 5                    # the body's returns are not in it
 
 
+def test_a_body_at_arm_s_length_while_the_plan_is_awaited_holds_the_robot_after_the_plan_comes():
+    """The planner may take seconds (no safe path while a person is in the only gap): the bodies are tracked
+    and the arm's-length stand is said on /foql/yield meanwhile, so a body that was at the robot's side while
+    it waited and went behind it as the plan came still holds it near_release_s."""
+    robot = exact([[0.3, 0.0]] * 5)
+    assert robot.decide(t=5.0) is not None                    # the alert; its plan is awaited
+    robot.map.add([[-0.1, 0.2]] * 2, moving=True)             # a body at the robot's side, 0.22 m
+    assert robot.decide(t=6.0) is None
+    assert robot.monitor.yielding is not None and 'within 0.3 m of the robot' in robot.monitor.yielding.reason
+    robot.map.points, robot.map.moving = robot.map.points[:5], robot.map.moving[:5]   # gone behind the robot
+    robot.map.reported = robot.map.reported[:5]
+    robot.monitor.path_received([(0.0, -0.4), (0.6, -0.4)])
+    robot.decide(t=6.0 + CONFIG.near_release_s - 0.05)
+    assert robot.monitor.yielding is not None
+
+
 @pytest.mark.parametrize('clear_for, yielding', [(0.49, True), (0.5, False)])
 def test_the_robot_walks_on_once_the_way_has_been_clear_for_yield_release_s(clear_for, yielding):
     robot = moving([[0.5, 0.0]] * 5)

@@ -393,23 +393,25 @@ class ObstacleMonitor:
             raise ValueError(f'pose must be finite, got {pose!r}')
         if self.state == HOLDING:
             return None
-        unanswered = None
-        if self.state == AWAITING_PLAN:
-            if t - self._alert_time <= config.plan_timeout_s:
-                return None
-            unanswered = t - self._alert_time
         robot_xy = np.asarray(pose[:2], dtype=float)
         path_reach = self._path_reach(robot_xy)
         # one query serves the yield, the trigger and the path check
         reach = max(config.perception_radius, config.yield_distance_m + config.approach_corridor_m, path_reach)
         moving = self.map.moved_in_points(robot_xy, reach, config.moved_in_scans, config.moving_apart_m)
+        # tracked, and stood for at arm's length, while a plan is awaited too: it may take seconds
         self.bodies.update(moving[self.map.hit_by_latest_scan(moving)], t)
-        in_way = self._yield(robot_xy, goal_xy, moving, t)
         too_near = self._too_near(robot_xy, t) or self._walking_into(robot_xy, goal_xy, t)
         if too_near is not None:
             self._near = (t, too_near)
         near = (too_near or self._near[1]
                 if self._near is not None and 0.0 <= t - self._near[0] < config.near_release_s else None)
+        unanswered = None
+        if self.state == AWAITING_PLAN:
+            if t - self._alert_time <= config.plan_timeout_s:
+                self.yielding = near
+                return None
+            unanswered = t - self._alert_time
+        in_way = self._yield(robot_xy, goal_xy, moving, t)
         if near is None:
             self.walking_out = (None if in_way is None else
                                 self._walk_out(robot_xy, goal_xy, in_way, t, was_walking_out))
