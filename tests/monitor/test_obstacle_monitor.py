@@ -620,8 +620,20 @@ def test_a_body_coming_at_the_route_from_behind_is_stood_for_once_its_velocity_i
     decisions = walk_body(robot, *FROM_BEHIND)       # t = 1.0 .. 1.5, the body at x = -0.2 .. -0.1
     assert [yielding is not None for yielding, _ in decisions] == [False] * 3 + [True] * 3
     assert all(out is None for _, out in decisions)
-    assert all(yielding.yielding and 'coming at the route' in yielding.reason and yielding.points_in_way == 5
-               for yielding, _ in decisions[3:])
+    assert all(yielding.yielding and 'coming at the route from behind' in yielding.reason
+               and yielding.points_in_way == 5 for yielding, _ in decisions[3:])
+
+
+def test_a_body_coming_at_the_route_from_ahead_is_left_to_the_way_ahead():
+    """1.5 m beside the way at x = 0.5, crossing toward it: walking on is predicted within stand_hit_m of it
+    and standing 0.5 m, but a body beyond the robot's foot is the way ahead's (_yield), which lets it be until
+    it comes within approach_corridor_m; standing for it there held the robot 1.2 m before person_crossing's
+    person and then in its lane when it came back."""
+    body = ((0.5, 1.5), (0.0, -0.3))
+    assert walking_clearance(*body, 0.3) < CONFIG.stand_hit_m
+    assert walking_clearance(*body, 0.3, speed=0.0) >= walking_clearance(*body, 0.3) + CONFIG.walk_out_gain_m
+    robot = lane_robot()
+    assert all(yielding is None for yielding, _ in walk_body(robot, *body))
 
 
 @pytest.mark.parametrize('margin, stands', [(-1e-9, False), (1e-9, True)])

@@ -46,7 +46,7 @@ standing would leave the robot in a tracked body's way and walking on gets it
 out (_walk_out). A tracked body closer than stand_hit_m to the robot, from any
 side, makes it stand, walking out included, until near_release_s after the
 last scan that found one so near, and so does a blind scan (_too_near), and walking on predicted to
-come within stand_hit_m of a body that standing keeps clear of (_walking_into). A plan round where a
+come within stand_hit_m of a body behind or beside it that standing keeps clear of (_walking_into). A plan round where a
 person is now leads into where they will be (docs/planner.md).
 A new goal resets everything to walking and forgets which cells were known,
 so no state left from the old goal can blind the monitor.
@@ -328,26 +328,34 @@ class ObstacleMonitor:
 
     def _walking_into(self, robot_xy, goal_xy, t):
         """A Yield (stand) when walking on along the route is predicted to bring the robot within stand_hit_m
-        of a tracked moving body (velocity known, at least min_body_speed_m_s) and standing keeps
-        walk_out_gain_m more: _walk_out's mirror, for a body coming at the route from beside or behind, which
-        the way ahead (_yield) leaves be. Else None. In a paper_with_walker run recorded at dfcc552 the walker,
-        turned back, came at the robot from behind its left shoulder at 0.3 m/s while the robot walked away at
-        0.13 m/s: walking on was predicted 0.01-0.05 m from it and standing 0.15-0.20 m for a second before
-        the walker left the laser's view, and the robot walked into it (docs/planner.md)."""
+        of a tracked moving body behind its foot on the route (centroid; velocity known, at least
+        min_body_speed_m_s) and standing keeps walk_out_gain_m more: _walk_out's mirror, for what the way
+        ahead (_yield) leaves be by design, a body coming at the route from beside or behind. Else None.
+        In a paper_with_walker run recorded at dfcc552 the walker, turned back, came at the robot from behind
+        its left shoulder at 0.3 m/s while the robot walked away at 0.13 m/s: walking on was predicted
+        0.01-0.05 m from it and standing 0.15-0.20 m for a second before the walker left the laser's view,
+        and the robot walked into it. Bodies ahead are the way ahead's: with them too, the robot stood 1.2 m
+        before person_crossing's person (6 s of constant velocity) and then in its lane when it came back
+        (docs/planner.md)."""
         config = self.config
+        ahead = route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.yield_distance_m) \
+            if goal_xy is not None else np.empty((0, 2))
+        if len(ahead) < 2:
+            return None
         bodies = [body for body in self.bodies.bodies
-                  if body.velocity is not None and math.hypot(*body.velocity) >= config.min_body_speed_m_s]
-        if goal_xy is None or not bodies:
+                  if body.velocity is not None and math.hypot(*body.velocity) >= config.min_body_speed_m_s
+                  and (body.centroid - ahead[0]) @ (ahead[1] - ahead[0]) <= 0.0]
+        if not bodies:
             return None
         standing, walking = self._predicted_clearances(bodies, robot_xy, goal_xy, t)
         if walking >= config.stand_hit_m or standing < walking + config.walk_out_gain_m:
             return None
         count = sum(len(body.points) for body in bodies)
         closest = min(float(np.hypot(*(body.returns_at(t) - robot_xy).T).min()) for body in bodies)
-        return Yield(count, closest, f'a moving body is coming at the route: walking on, it is predicted '
-                                     f'{walking:.2f} m from the robot (stand_hit_m = {config.stand_hit_m:g} m), '
-                                     f'standing {standing:.2f} m: standing until {config.near_release_s:g} s '
-                                     f'after that has changed (near_release_s)')
+        return Yield(count, closest, f'a moving body is coming at the route from behind: walking on, it is '
+                                     f'predicted {walking:.2f} m from the robot (stand_hit_m = '
+                                     f'{config.stand_hit_m:g} m), standing {standing:.2f} m: standing until '
+                                     f'{config.near_release_s:g} s after that has changed (near_release_s)')
 
     def _too_near(self, robot_xy, t):
         """A Yield while a tracked moving body's returns, carried along at its velocity to t, lie closer than
