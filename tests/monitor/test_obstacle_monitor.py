@@ -624,6 +624,15 @@ def test_a_body_coming_at_the_route_from_behind_is_stood_for_once_its_velocity_i
                and yielding.points_in_way == 5 for yielding, _ in decisions[3:])
 
 
+def test_a_body_catching_the_robot_up_from_behind_is_not_stood_for():
+    """Standing, it meets the robot sooner than walking on does: the robot walks on (a body closing on a robot
+    walking away from it is not the robot's contact, docs/sim.md)."""
+    body = ((-0.6, 0.0), (0.3, 0.0))
+    assert walking_clearance(*body, 0.3, speed=0.0) < walking_clearance(*body, 0.3) < CONFIG.stand_hit_m
+    robot = lane_robot()
+    assert all(yielding is None for yielding, _ in walk_body(robot, *body))
+
+
 def test_a_body_coming_at_the_route_from_ahead_is_left_to_the_way_ahead():
     """1.5 m beside the way at x = 0.5, crossing toward it: walking on is predicted within stand_hit_m of it
     and standing 0.5 m, but a body beyond the robot's foot is the way ahead's (_yield), which lets it be until
