@@ -158,6 +158,12 @@ def route_ahead(route, robot_xy, length):
     return np.vstack([rest[:keep + 1], cut])
 
 
+def beyond_foot(points, ahead):
+    """For each point: does it lie beyond the robot's foot on its route, ahead = route_ahead(...) (at least two
+    points), rather than beside or behind it?"""
+    return (np.asarray(points) - ahead[0]) @ (ahead[1] - ahead[0]) > 0.0
+
+
 def positions_along(polyline, distances):
     """Points at the given distances along a polyline from its start (its end beyond its length)."""
     ends = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(polyline, axis=0).T))])
@@ -271,7 +277,7 @@ class ObstacleMonitor:
         ahead = (route_ahead(self.route(robot_xy, goal_xy), robot_xy, config.yield_distance_m)
                  if goal_xy is not None and len(moving) else np.empty((0, 2)))
         if len(ahead) >= 2:
-            beyond = (moving - ahead[0]) @ (ahead[1] - ahead[0]) > 0.0
+            beyond = beyond_foot(moving, ahead)
             distances[beyond] = polyline_distances(moving[beyond], ahead)
             if np.count_nonzero(beyond) >= config.yield_min_points:
                 gap = float(np.partition(distances, config.yield_min_points - 1)[config.yield_min_points - 1])
@@ -344,7 +350,7 @@ class ObstacleMonitor:
             return None
         bodies = [body for body in self.bodies.bodies
                   if body.velocity is not None and math.hypot(*body.velocity) >= config.min_body_speed_m_s
-                  and (body.centroid - ahead[0]) @ (ahead[1] - ahead[0]) <= 0.0]
+                  and not beyond_foot(body.centroid, ahead)]
         if not bodies:
             return None
         standing, walking = self._predicted_clearances(bodies, robot_xy, goal_xy, t)
