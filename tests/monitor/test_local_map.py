@@ -86,6 +86,9 @@ def test_defaults_are_a_bounded_grid():
     ({'guard_cells': -1}, 'guard_cells'),
     ({'guard_cells': 1.0}, 'guard_cells'),
     ({'guard_cells': True}, 'guard_cells'),
+    ({'mark_min_range_m': -0.01}, 'mark_min_range_m'),
+    ({'mark_min_range_m': math.inf}, 'mark_min_range_m must be a finite number'),
+    ({'mark_min_range_m': 4.0}, 'mark_min_range_m'),
 ])
 def test_invalid_configurations_are_refused(changes, message):
     with pytest.raises(ValueError, match=message):
@@ -96,6 +99,8 @@ def test_configuration_limits_are_inclusive():
     LocalMapConfig(hit_log_odds=0.5)                       # hit == occupied: occupied at once, allowed
     LocalMapConfig(recentre_distance_m=0.05)               # exactly 2 cells
     LocalMapConfig(recentre_distance_m=0.975)              # 0.975 + 4 + 0.025 == 10 / 2
+    LocalMapConfig(mark_min_range_m=0.0)                   # every return marks
+    LocalMapConfig(mark_min_range_m=math.nextafter(4.0, 0.0))
     with pytest.raises(ValueError, match='inside the window'):
         LocalMapConfig(recentre_distance_m=0.976)
 
@@ -194,6 +199,30 @@ def test_a_return_at_exactly_the_marking_range_is_marked_and_beyond_it_only_clea
     assert len(local_map.occupied_points()) == 0
     assert state(local_map, 1.9, 0.1) == FREE
     assert state(local_map, 2.1, 0.1) == UNKNOWN    # a return is there: its cell is not cleared
+
+
+def test_a_return_nearer_than_the_marking_minimum_marks_nothing_and_clears_up_to_it():
+    local_map = LocalMap(coarse(mark_min_range_m=0.75))
+    beam(local_map, math.nextafter(0.75, 0.0), laser=(0.0, 0.125))
+    assert len(local_map.occupied_points()) == 0
+    assert [state(local_map, x, 0.1) for x in (0.1, 0.4)] == [FREE] * 2
+    assert state(local_map, 0.6, 0.1) == UNKNOWN    # the return's own cell: nothing says it is free
+    assert local_map.latest_usable_fraction == 1.0  # a return, if one the map does not keep: the laser sees
+    beam(local_map, 0.75, laser=(0.0, 0.125))
+    assert state(local_map, 0.8, 0.1) == OCCUPIED
+
+
+def test_returns_inside_the_robot_s_footprint_are_not_marked_by_default():
+    """A body overlapping the standing robot (the simulator's walk through it) gives range_min returns; marked,
+    they were cells at the robot's own place that no beam had seen free first, so never moving: the room, for
+    the monitor and the planner's goal checks (docs/planner.md)."""
+    local_map = LocalMap()
+    assert LocalMapConfig().mark_min_range_m == 0.15
+    scan(local_map, np.full(BEAMS, RANGE_MIN))
+    scan(local_map, np.full(BEAMS, math.nextafter(0.15, 0.0)))
+    assert len(local_map.occupied_points()) == 0
+    scan(local_map, np.full(BEAMS, 0.15))
+    assert len(local_map.occupied_points((0.0, 0.0), 0.2)) > 0
 
 
 def test_a_return_beyond_the_clearing_range_clears_to_the_clearing_range():

@@ -27,6 +27,7 @@ obstacle_monitor:
     map_resolution_m: 0.025      # cell size [m]: quantisation stays well inside the 0.35 m planning margin
     map_size_m: 10.0             # side of the rolling window [m]
     map_recentre_distance_m: 0.5 # the window re-centres when the robot is this far from its centre [m]
+    map_mark_min_range_m: 0.15   # returns nearer than this are not marked: the robot's footprint [m]
     map_mark_max_range_m: 4.0    # returns farther than this are not marked [m]
     map_clear_max_range_m: 4.0   # beams clear free space up to this range [m]
     map_hit_log_odds: 2.5        # added to a cell by a return: one return makes it occupied

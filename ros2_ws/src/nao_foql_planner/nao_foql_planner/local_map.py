@@ -22,9 +22,15 @@ the exact map position of its latest return (so the points handed out have no
 quantisation error), and the "reported" flag of the monitor's hysteresis.
 
 One scan (`update`; REP 117 ranges):
-- A return is a reading with range_min <= r <= range_max and r > 0. Within
-  mark_max_range_m it marks its cell: l = min(max(l, 0) + hit, l_max), and
-  the cell remembers the return. A return counts in full even in a cell seen
+- A return is a reading with range_min <= r <= range_max and r > 0. From
+  mark_min_range_m to mark_max_range_m it marks its cell: l = min(max(l, 0)
+  + hit, l_max), and the cell remembers the return. A return nearer than
+  mark_min_range_m (0.15 m, the robot's footprint; Nav2's obstacle_min_range)
+  is the robot's own body or something overlapping it, which no plan avoids:
+  marked, it was a cell at the robot's own place that no beam had seen free
+  first, so never moving (the simulator's bodies walk through a standing
+  robot and give range_min returns), and the goal checks took it for the
+  room. Its beam still clears up to it; the safety stop reads the scan itself. A return counts in full even in a cell seen
   free before (the max(l, 0)): an obstacle that walks into free space is an
   obstacle at once.
 - A beam's free part runs from the laser to min(r, range_max,
@@ -134,6 +140,7 @@ class LocalMapConfig:
     resolution_m          cell side [m]
     size_m                side of the square window [m] (a whole number of cells)
     recentre_distance_m   the window is re-centred when the laser is farther than this from its centre [m]
+    mark_min_range_m      returns nearer than this mark nothing: inside the robot's footprint [m]
     mark_max_range_m      returns up to this range mark their cell [m]
     clear_max_range_m     beams clear up to this range [m]
     hit_log_odds          added by a return (to max(l, 0))
@@ -146,6 +153,7 @@ class LocalMapConfig:
     resolution_m: float = 0.025
     size_m: float = 10.0
     recentre_distance_m: float = 0.5
+    mark_min_range_m: float = 0.15
     mark_max_range_m: float = 4.0
     clear_max_range_m: float = 4.0
     hit_log_odds: float = 2.5
@@ -157,9 +165,9 @@ class LocalMapConfig:
     guard_cells: int = 2
 
     def __post_init__(self):
-        for name in ('resolution_m', 'size_m', 'recentre_distance_m', 'mark_max_range_m', 'clear_max_range_m',
-                     'hit_log_odds', 'miss_log_odds', 'min_log_odds', 'max_log_odds', 'occupied_log_odds',
-                     'free_log_odds'):
+        for name in ('resolution_m', 'size_m', 'recentre_distance_m', 'mark_min_range_m', 'mark_max_range_m',
+                     'clear_max_range_m', 'hit_log_odds', 'miss_log_odds', 'min_log_odds', 'max_log_odds',
+                     'occupied_log_odds', 'free_log_odds'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ValueError(f'{name} must be a finite number, got {value!r}')
@@ -167,6 +175,9 @@ class LocalMapConfig:
                      'hit_log_odds', 'miss_log_odds'):
             if getattr(self, name) <= 0:
                 raise ValueError(f'{name} must be > 0, got {getattr(self, name)!r}')
+        if not 0.0 <= self.mark_min_range_m < self.mark_max_range_m:
+            raise ValueError(f'need 0 <= mark_min_range_m < mark_max_range_m, got {self.mark_min_range_m!r}, '
+                             f'{self.mark_max_range_m!r}')
         cells = self.size_m / self.resolution_m
         if abs(cells - round(cells)) > 1e-6 * cells or round(cells) < 2:
             raise ValueError(f'size_m ({self.size_m}) must be a whole number (>= 2) of resolution_m '
@@ -207,7 +218,7 @@ def _wrap(index, cells):
 
 @njit(cache=True)
 def _integrate_scan(ranges, angle_min, angle_increment, range_min, range_max, laser_x, laser_y, laser_yaw,
-                    origin_col, origin_row, resolution, mark_max_range, clear_max_range, guard_cells,
+                    origin_col, origin_row, resolution, mark_min_range, mark_max_range, clear_max_range, guard_cells,
                     hit_log_odds, miss_log_odds, min_log_odds, max_log_odds, occupied_log_odds, free_log_odds,
                     scan_stamp, scan_index, log_odds, hit_x, hit_y, reported, stamp, arrived, since, unseen):
     """Mark the returns, then lower the cells the scan shows free (angle_increment > 0; rules in the module doc).
@@ -225,7 +236,7 @@ def _integrate_scan(ranges, angle_min, angle_increment, range_min, range_max, la
     guarded, lowered, hit = scan_stamp, scan_stamp + 1, scan_stamp + 2
     for beam in range(beams):
         r = ranges[beam]
-        if not (r >= range_min and r > 0.0 and r <= range_max and r <= mark_max_range):
+        if not (r >= range_min and r > 0.0 and r <= range_max and mark_min_range <= r <= mark_max_range):
             continue  # NaN fails every comparison
         angle = laser_yaw + angle_min + beam * angle_increment
         x = laser_x + r * math.cos(angle)
@@ -408,7 +419,8 @@ class LocalMap:
         config = self.config
         _integrate_scan(ranges, float(angle_min), float(angle_increment), float(range_min), float(range_max),
                         laser_x, laser_y, laser_yaw, self._origin_col, self._origin_row, config.resolution_m,
-                        config.mark_max_range_m, config.clear_max_range_m, config.guard_cells,
+                        config.mark_min_range_m, config.mark_max_range_m, config.clear_max_range_m,
+                        config.guard_cells,
                         config.hit_log_odds, config.miss_log_odds, config.min_log_odds, config.max_log_odds,
                         config.occupied_log_odds, config.free_log_odds, 3 * self._scans, self._scans,
                         self._log_odds, self._hit_x, self._hit_y, self._reported, self._stamp, self._arrived,

@@ -59,6 +59,7 @@ MAP_DESCRIPTIONS = {
     'resolution_m': 'local map cell size [m]',
     'size_m': 'side of the square rolling window [m]',
     'recentre_distance_m': 'the window re-centres on the robot when it is this far from its centre [m]',
+    'mark_min_range_m': "returns nearer than this (the robot's footprint) are not marked [m]",
     'mark_max_range_m': 'returns farther than this are not marked [m]',
     'clear_max_range_m': 'beams clear free space up to this range [m]',
     'hit_log_odds': 'log-odds added to a cell by a return',
