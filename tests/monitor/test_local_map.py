@@ -212,6 +212,18 @@ def test_a_return_nearer_than_the_marking_minimum_marks_nothing_and_clears_up_to
     assert state(local_map, 0.8, 0.1) == OCCUPIED
 
 
+def test_the_latest_scan_s_returns_inside_the_footprint_are_kept_for_the_monitor():
+    """The map keeps them nowhere else; the monitor stands the robot for them (something overlaps it)."""
+    local_map = LocalMap(coarse(mark_min_range_m=0.75))
+    assert local_map.latest_footprint_ranges.size == 0
+    below = math.nextafter(0.75, 0.0)
+    ranges = [RANGE_MIN, below, 0.75, math.inf, math.nan, 0.0, math.nextafter(RANGE_MIN, 0.0), -math.inf]
+    local_map.update(ranges, 0.0, 0.01, RANGE_MIN, RANGE_MAX, (0.0, 0.0, 0.0))
+    assert local_map.latest_footprint_ranges.tolist() == [RANGE_MIN, below]
+    local_map.update([1.0], 0.0, 0.01, RANGE_MIN, RANGE_MAX, (0.0, 0.0, 0.0))
+    assert local_map.latest_footprint_ranges.size == 0
+
+
 def test_returns_inside_the_robot_s_footprint_are_not_marked_by_default():
     """A body overlapping the standing robot (the simulator's walk through it) gives range_min returns; marked,
     they were cells at the robot's own place that no beam had seen free first, so never moving: the room, for

@@ -35,6 +35,7 @@ class ExactMap:
         self.reported = np.zeros(0, dtype=bool)
         self.moving = np.zeros(0, dtype=bool)
         self.latest_usable_fraction = 1.0   # of the latest scan's beams, a return or free
+        self.latest_footprint_ranges = np.empty(0)   # the latest scan's returns inside the robot's footprint
 
     def add(self, points, moving=False):
         self.points = np.vstack([self.points, np.asarray(points, dtype=float).reshape(-1, 2)])
@@ -490,6 +491,26 @@ def test_a_blind_scan_makes_the_robot_stand_until_near_release_s_after_it_sees_a
         assert robot.monitor.yielding.yielding and 'the scan is blind' in robot.monitor.yielding.reason
         assert robot.monitor.yielding.points_in_way == 0 and robot.monitor.yielding.closest_m == math.inf
     robot.map.latest_usable_fraction = 1.0
+    robot.decide(t=1.0 + CONFIG.near_release_s - 0.05)
+    assert (robot.monitor.yielding is not None) == stands
+    robot.decide(t=1.0 + CONFIG.near_release_s)
+    assert robot.monitor.yielding is None
+
+
+@pytest.mark.parametrize('inside, stands', [(CONFIG.min_beams, True), (CONFIG.min_beams - 1, False)])
+def test_returns_inside_the_footprint_make_the_robot_stand_until_near_release_s_after(inside, stands):
+    """The map keeps no return inside the robot's footprint (mark_min_range_m), so no body is tracked there:
+    paper_with_walker's walker, coming from behind the robot through the 120 degrees the laser does not see,
+    was first seen at 0.02-0.08 m, by 11-32 beams a scan (a recording, docs/planner.md). min_beams of them
+    stand the robot; fewer are noise."""
+    robot = moving([])
+    robot.map.latest_footprint_ranges = np.linspace(0.12, 0.05, inside)
+    assert robot.decide(t=1.0) is None
+    assert (robot.monitor.yielding is not None) == stands
+    if stands:
+        assert robot.monitor.yielding.yielding and "inside the robot's footprint" in robot.monitor.yielding.reason
+        assert robot.monitor.yielding.points_in_way == inside and robot.monitor.yielding.closest_m == 0.05
+    robot.map.latest_footprint_ranges = np.empty(0)
     robot.decide(t=1.0 + CONFIG.near_release_s - 0.05)
     assert (robot.monitor.yielding is not None) == stands
     robot.decide(t=1.0 + CONFIG.near_release_s)

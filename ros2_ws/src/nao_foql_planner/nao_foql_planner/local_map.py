@@ -360,6 +360,7 @@ class LocalMap:
         self._scans = 0
         self._epoch = 0             # the scan count when the map was last empty (made or reset)
         self.latest_usable_fraction = 1.0   # of the latest scan's beams, those a return or free (below)
+        self.latest_footprint_ranges = np.empty(0)   # the latest scan's returns nearer than mark_min_range_m
         self._origin_col = self._origin_row = -(cells // 2)  # centred on the map frame's origin (the start)
         self._trees = {}
 
@@ -414,9 +415,11 @@ class LocalMap:
         self._scans += 1
         # The beams that mark or clear (_integrate_scan): a range >= range_min and > 0, +inf included. The
         # rest (NaN, -inf, 0, under range_min) say nothing; a laser inside a body returns only those.
-        self.latest_usable_fraction = (float(np.count_nonzero((ranges >= range_min) & (ranges > 0.0))
-                                             / ranges.size) if ranges.size else 0.0)
+        returns = (ranges >= range_min) & (ranges > 0.0)
+        self.latest_usable_fraction = float(np.count_nonzero(returns) / ranges.size) if ranges.size else 0.0
         config = self.config
+        # Kept for the monitor: the map marks none of them, so no body is tracked inside the footprint.
+        self.latest_footprint_ranges = ranges[returns & (ranges <= range_max) & (ranges < config.mark_min_range_m)]
         _integrate_scan(ranges, float(angle_min), float(angle_increment), float(range_min), float(range_max),
                         laser_x, laser_y, laser_yaw, self._origin_col, self._origin_row, config.resolution_m,
                         config.mark_min_range_m, config.mark_max_range_m, config.clear_max_range_m,

@@ -365,8 +365,9 @@ class ObstacleMonitor:
 
     def _too_near(self, robot_xy, t):
         """A Yield while a tracked moving body's returns, carried along at its velocity to t, lie closer than
-        stand_hit_m to the robot's centre, ahead, beside or behind it, or while the scan is blind (fewer than
-        blind_usable_fraction of its beams a return or free); else None. The robot then stands, walking out
+        stand_hit_m to the robot's centre, ahead, beside or behind it, while min_beams of the scan's returns lie
+        inside the robot's footprint (the map keeps none of them, so nothing is tracked there), or while the
+        scan is blind (fewer than blind_usable_fraction of its beams a return or free); else None. The robot then stands, walking out
         included, until near_release_s after the last such scan (update). Walking on next to a body it had
         stood for, or into one that came from behind, the robot came 0.06-0.13 m from paper_with_walker's
         walker (centre to surface) in 3 of 10 runs recorded with 450556e's navigation; with this rule and
@@ -382,6 +383,12 @@ class ObstacleMonitor:
             return Yield(count, closest, f'{count} moving returns within {config.stand_hit_m:g} m of the robot '
                                          f'(stand_hit_m; nearest {closest:.2f} m): standing until '
                                          f'{config.near_release_s:g} s after they have moved off (near_release_s)')
+        inside = self.map.latest_footprint_ranges
+        if inside.size >= config.min_beams:
+            return Yield(int(inside.size), float(inside.min()),
+                         f"{inside.size} returns inside the robot's footprint (nearer than the map's mark_min_range_m; "
+                         f'nearest {float(inside.min()):.2f} m from the laser): something overlaps the robot, standing '
+                         f'until {config.near_release_s:g} s after they have gone (near_release_s)')
         usable = self.map.latest_usable_fraction
         if usable < config.blind_usable_fraction:
             return Yield(0, math.inf, f'the scan is blind: {100.0 * usable:.0f} % of its beams a return or free '
