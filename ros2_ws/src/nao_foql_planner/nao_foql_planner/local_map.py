@@ -93,7 +93,10 @@ Queries: `occupied_points` (the returns of the occupied cells, optionally
 within a radius), `moved_in_points`, `distance_to_occupied` (a k-d tree of them, rebuilt once
 after each change), `occupancy_grid` (nav_msgs/OccupancyGrid data),
 `mark_reported` / `is_reported` / `clear_reported` (an occupied cell that
-stops being occupied loses its flag), `reset`.
+stops being occupied loses its flag), `reset`; and of the latest scan,
+`latest_usable_fraction` (its beams a return or free: under half, the
+monitor calls the laser blind) and `latest_footprint_ranges` (its returns
+nearer than mark_min_range_m, which the map does not keep).
 
 Cost (scripts/bench.py section `map`, 2 shared cores): a 667-beam scan in a
 room, walked at 1 cm per scan so that the window re-centres 31 times in 1660
