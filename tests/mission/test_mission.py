@@ -136,9 +136,9 @@ def assert_no_stop_while_avoiding(path):
                              f'steps {np.round(steps, 3).tolist()}, turns {np.round(turns, 3).tolist()}')
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize('scenario', ['long_course'] + [pytest.param(name, marks=pytest.mark.missions) for name in (
-    'narrow_passage', 'cluttered_room', 'facing_away', 'wall_gap', 'low_obstacles')])
+@pytest.mark.missions  # long_course was in make test (24-40 s); the mission bench walks every one 60 times
+@pytest.mark.parametrize('scenario', ['long_course', 'narrow_passage', 'cluttered_room', 'facing_away', 'wall_gap',
+                                      'low_obstacles'])
 def test_other_scenarios_reach_their_goals(ros_graph, tmp_path, scenario):
     bringup = start_bringup(ros_graph, tmp_path, '--until-goal', '--scenario', scenario, '--seed', '2')
     assert ros_graph.wait_for_exit(bringup, 300.0) == 0, bringup.log_tail(40)
@@ -169,9 +169,10 @@ def test_moving_obstacles_are_let_pass_and_never_walked_into(ros_graph, tmp_path
     assert ros_graph.wait_for_exit(bringup, 300.0) in (0, 5), bringup.log_tail(40)   # 5: reached, with collisions
     summary = summary_of(tmp_path)
     assert summary['reached_goal'] and summary['final_goal_error_m'] < 0.15, summary
-    if scenario in ('person_crossing', 'oncoming'):   # met in every bench run; patrol and paper_with_walker had
-        assert summary['collisions'] == 0, summary    # own contacts in 1-4 of 20 runs before f3b2ebd, none in 20
-                                                      # since: one table, not yet a rule (README, "Moving obstacles")
+    # No contact of the robot's own: none in the 160 bench runs at fac47de and 3e63e53 and the 60 paper_with_walker
+    # runs recorded at 78d3eff and 3e63e53 (README, "Moving obstacles"); patrol and paper_with_walker had them in
+    # 1-4 of 20 runs before f3b2ebd, paper_with_walker in 1 of 20 at bf10dfa.
+    assert summary['collisions'] == 0, summary
     monitor_log = (tmp_path / 'obstacle_monitor.log').read_text()
     assert 'yielding: ' in monitor_log and 'walking on' in monitor_log
     if scenario == 'person_crossing':      # the benches: at least 0.387 m (0.211 m the table before) in 20 of 20
