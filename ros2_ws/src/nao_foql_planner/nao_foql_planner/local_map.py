@@ -30,9 +30,9 @@ One scan (`update`; REP 117 ranges):
   marked, it was a cell at the robot's own place that no beam had seen free
   first, so never moving (the simulator's bodies walk through a standing
   robot and give range_min returns), and the goal checks took it for the
-  room. Its beam still clears up to it; the safety stop reads the scan itself. A return counts in full even in a cell seen
-  free before (the max(l, 0)): an obstacle that walks into free space is an
-  obstacle at once.
+  room. Its beam still clears up to it; the safety stop reads the scan
+  itself. A return counts in full even in a cell seen free before (the
+  max(l, 0)): an obstacle that walks into free space is an obstacle at once.
 - A beam's free part runs from the laser to min(r, range_max,
   clear_max_range_m): +inf and readings beyond range_max ("no return within
   range") are free up to range_max. NaN, -inf, 0 and readings below range_min
