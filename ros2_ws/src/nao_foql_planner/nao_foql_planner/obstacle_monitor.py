@@ -369,11 +369,11 @@ class ObstacleMonitor:
         inside the robot's footprint (the map keeps none of them, so nothing is tracked there), or while the
         scan is blind (fewer than blind_usable_fraction of its beams a return or free); else None. The robot
         then stands, walking out included, until near_release_s after the last such scan (update). Walking on
-        next to a body it had stood for, or into one that came from behind, the robot came 0.06-0.13 m from paper_with_walker's
-        walker (centre to surface) in 3 of 10 runs recorded with 450556e's navigation; with this rule and
-        yield_release_s (0.5 s) as the release, 0.10-0.13 m in 4 of 10 at 88754e9, the walker having left
-        through the 120 degrees behind the robot that the laser does not see, or from around the laser, whose
-        every beam was then unusable for up to 2.4 s (docs/planner.md)."""
+        next to a body it had stood for, or into one that came from behind, the robot came 0.06-0.13 m from
+        paper_with_walker's walker (centre to surface) in 3 of 10 runs recorded with 450556e's navigation; with
+        this rule and yield_release_s (0.5 s) as the release, 0.10-0.13 m in 4 of 10 at 88754e9, the walker
+        having left through the 120 degrees behind the robot that the laser does not see, or from around the
+        laser, whose every beam was then unusable for up to 2.4 s (docs/planner.md)."""
         config = self.config
         near = [body.returns_at(t) for body in self.bodies.bodies]
         distances = np.hypot(*(np.vstack(near) - robot_xy).T) if near else np.empty(0)
