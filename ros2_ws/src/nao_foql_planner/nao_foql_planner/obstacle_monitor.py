@@ -385,9 +385,10 @@ class ObstacleMonitor:
                                          f'{config.near_release_s:g} s after they have moved off (near_release_s)')
         inside = self.map.latest_footprint_ranges
         if inside.size >= config.min_beams:
-            return Yield(int(inside.size), float(inside.min()),
+            nearest = float(inside.min())
+            return Yield(int(inside.size), nearest,
                          f"{inside.size} returns inside the robot's footprint (nearer than the map's mark_min_range_m; "
-                         f'nearest {float(inside.min()):.2f} m from the laser): something overlaps the robot, standing '
+                         f'nearest {nearest:.2f} m from the laser): something overlaps the robot, standing '
                          f'until {config.near_release_s:g} s after they have gone (near_release_s)')
         usable = self.map.latest_usable_fraction
         if usable < config.blind_usable_fraction:
